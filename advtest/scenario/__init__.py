@@ -1,0 +1,1 @@
+"""Scenario specs (validated YAML), distributions, sampling into layouts."""
