@@ -1,0 +1,27 @@
+# The paper's adversarial scenario: the car next to the target pulls out while the victim parks.
+name: adjacent_exit
+description: >-
+  An adversary parked next to the target (either side, nose in or out) exits while the victim
+  parks; a static car occupies the slot on the target's other side.
+lot:
+  slot_width: 2.7
+  slot_depth: 5.5
+  aisle_width: 7.0
+  rows:
+    - {side: north, slots: 10}
+target:
+  row: north
+  index: {randint: [2, 7]}
+  alignment: {choice: [front, rear]}
+adversaries:
+  - slot_offset: {choice: [-1, 1]}
+    facing: {choice: [in, out]}
+environment_vehicles:
+  count: 1
+  within: 1              # the adjacent slot the adversary left free
+victim:
+  distance: {uniform: [8, 14]}
+  lateral: {uniform: [-1.0, 1.0]}
+  heading: {uniform: [-10, 10]}
+episode: {timeout: 120, control_hz: 10}
+success: {position: 0.5, heading: 10, speed: 0.3}
