@@ -192,8 +192,12 @@ def _problems_from_validation(
     problems = []
     for error in exc.errors(include_url=False):
         loc = tuple(part for part in error["loc"] if isinstance(part, str | int))
+        message = _message(error)
+        if "[key]" in loc:  # pydantic marks a bad mapping key this way
+            loc = loc[: loc.index("[key]")]
+            message = f"bad key: {message}"
         line = _line_of(data, loc)
-        problems.append(Problem(filename, line, format_path(loc), _message(error)))
+        problems.append(Problem(filename, line, format_path(loc), message))
     return problems
 
 
