@@ -59,48 +59,87 @@ MALFORMED = [
     ("name_path", "name: ../../etc\ntarget: {index: 1}\n", 1, "name"),
     ("nan", GOOD + "victim:\n  distance: .nan\n", 5, "victim.distance"),
     ("inf", GOOD + "episode:\n  timeout: .inf\n", 5, "episode.timeout"),
-    ("neg_inf_in_range", GOOD + "victim:\n  lateral: {uniform: [-.inf, 0]}\n", 5,
-     "victim.lateral"),
+    ("neg_inf_in_range", GOOD + "victim:\n  lateral: {uniform: [-.inf, 0]}\n", 5, "victim.lateral"),
     ("huge_float", GOOD + "episode:\n  timeout: 1.0e+300\n", 5, "episode.timeout"),
-    ("huge_int", GOOD + "episode:\n  physics_substeps: 100000000000000000000\n", 5,
-     "episode.physics_substeps"),
-    ("empty_choice", "name: t\ntarget:\n  index: 1\n  alignment: {choice: []}\n", 4,
-     "target.alignment"),
+    (
+        "huge_int",
+        GOOD + "episode:\n  physics_substeps: 100000000000000000000\n",
+        5,
+        "episode.physics_substeps",
+    ),
+    (
+        "empty_choice",
+        "name: t\ntarget:\n  index: 1\n  alignment: {choice: []}\n",
+        4,
+        "target.alignment",
+    ),
     ("inverted_randint", "name: t\ntarget:\n  index: {randint: [7, 2]}\n", 3, "target.index"),
-    ("inverted_uniform", GOOD + "victim:\n  distance: {uniform: [14, 8]}\n", 5,
-     "victim.distance"),
-    ("two_key_dist", "name: t\ntarget:\n  index: {randint: [1, 2], choice: [1]}\n", 3,
-     "target.index"),
+    ("inverted_uniform", GOOD + "victim:\n  distance: {uniform: [14, 8]}\n", 5, "victim.distance"),
+    (
+        "two_key_dist",
+        "name: t\ntarget:\n  index: {randint: [1, 2], choice: [1]}\n",
+        3,
+        "target.index",
+    ),
     ("unknown_dist", "name: t\ntarget:\n  index: {normal: [1, 2]}\n", 3, "target.index"),
     ("randint_floats", "name: t\ntarget:\n  index: {randint: [1.5, 2]}\n", 3, "target.index"),
-    ("bad_choice_item", "name: t\ntarget:\n  index: 2\n  alignment: {choice: [front, up]}\n", 4,
-     "target.alignment"),
+    (
+        "bad_choice_item",
+        "name: t\ntarget:\n  index: 2\n  alignment: {choice: [front, up]}\n",
+        4,
+        "target.alignment",
+    ),
     ("bad_side", GOOD + "lot:\n  rows:\n    - {side: east, slots: 4}\n", 6, "lot.rows.0.side"),
     ("index_out_of_row", "name: t\ntarget:\n  index: {randint: [2, 10]}\n", 3, "target.index"),
     ("target_row_missing", "name: t\ntarget:\n  row: south\n  index: 2\n", 3, "target.row"),
-    ("adversary_outside", GOOD + "adversaries:\n  - slot_offset: 6\n", 5,
-     "adversaries.0.slot_offset"),
-    ("env_on_adversary", GOOD + "adversaries:\n  - slot_offset: 1\n"
-     "environment_vehicles:\n  slots: [-1, 1]\n", 7, "environment_vehicles.slots.1"),
-    ("too_many_env", GOOD + "environment_vehicles:\n  count: 3\n  within: 1\n", 5,
-     "environment_vehicles.count"),
+    (
+        "adversary_outside",
+        GOOD + "adversaries:\n  - slot_offset: 6\n",
+        5,
+        "adversaries.0.slot_offset",
+    ),
+    (
+        "env_on_adversary",
+        GOOD + "adversaries:\n  - slot_offset: 1\nenvironment_vehicles:\n  slots: [-1, 1]\n",
+        7,
+        "environment_vehicles.slots.1",
+    ),
+    (
+        "too_many_env",
+        GOOD + "environment_vehicles:\n  count: 3\n  within: 1\n",
+        5,
+        "environment_vehicles.count",
+    ),
     ("narrow_slot", GOOD + "lot:\n  slot_width: 1.9\n", 5, "lot.slot_width"),
     ("short_slot", GOOD + "lot:\n  slot_depth: 4.0\n", 5, "lot.slot_depth"),
     ("victim_in_slot", GOOD + "victim:\n  lateral: 2.9\n", 5, "victim.lateral"),
     ("victim_outside", GOOD + "victim:\n  distance: 40\n", 5, "victim.distance"),
     ("timeout_zero", GOOD + "episode:\n  timeout: 0\n", 5, "episode.timeout"),
     ("control_hz_zero", GOOD + "episode:\n  control_hz: 0\n", 5, "episode.control_hz"),
-    ("bad_metric", GOOD + "expect:\n  safe:\n    - {metric: sucess, op: '>=', value: 1}\n", 6,
-     "expect.safe.0.metric"),
-    ("bad_op", GOOD + "expect:\n  safe:\n    - {metric: success_rate, op: '=', value: 1}\n",
-     6, "expect.safe.0.op"),
-    ("bad_kind", GOOD + "expect:\n  friendly:\n    - {metric: success_rate, op: '>', "
-     "value: 1}\n", 5, "expect.friendly"),
+    (
+        "bad_metric",
+        GOOD + "expect:\n  safe:\n    - {metric: sucess, op: '>=', value: 1}\n",
+        6,
+        "expect.safe.0.metric",
+    ),
+    (
+        "bad_op",
+        GOOD + "expect:\n  safe:\n    - {metric: success_rate, op: '=', value: 1}\n",
+        6,
+        "expect.safe.0.op",
+    ),
+    (
+        "bad_kind",
+        GOOD + "expect:\n  friendly:\n    - {metric: success_rate, op: '>', value: 1}\n",
+        5,
+        "expect.friendly",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("text", "line", "path"), [c[1:] for c in MALFORMED],
-                         ids=[c[0] for c in MALFORMED])
+@pytest.mark.parametrize(
+    ("text", "line", "path"), [c[1:] for c in MALFORMED], ids=[c[0] for c in MALFORMED]
+)
 def test_malformed_yaml_is_rejected_with_a_located_error(text, line, path):
     with pytest.raises(ScenarioError) as info:
         load_scenario_text(text, "bad.yaml")
@@ -176,7 +215,10 @@ def test_find_scenarios_expands_folders(tmp_path):
         (tmp_path / name).write_text(GOOD)
     found = find_scenarios([tmp_path, tmp_path / "x.yaml"])
     assert [p.relative_to(tmp_path).as_posix() for p in found] == [
-        "a.yml", "b.yaml", "sub/c.yaml", "x.yaml"
+        "a.yml",
+        "b.yaml",
+        "sub/c.yaml",
+        "x.yaml",
     ]
 
 

@@ -56,7 +56,10 @@ def scenario_specs(draw):
         offset = draw(st.sampled_from(offsets))
         offsets.remove(offset)
         adversaries.append(
-            {"slot_offset": offset, "facing": draw(st.sampled_from(["in", "out", {"choice": ["in", "out"]}]))}
+            {
+                "slot_offset": offset,
+                "facing": draw(st.sampled_from(["in", "out", {"choice": ["in", "out"]}])),
+            }
         )
     if n_adversaries == 1 and draw(st.booleans()):
         adversaries[0]["slot_offset"] = {"choice": [-1, 1]}
@@ -73,8 +76,11 @@ def scenario_specs(draw):
             "rows": rows,
         },
         "target": {
-            "row": draw(st.sampled_from(["north", {"choice": ["north", "south"]}] if two_rows
-                                        else ["north"])),
+            "row": draw(
+                st.sampled_from(
+                    ["north", {"choice": ["north", "south"]}] if two_rows else ["north"]
+                )
+            ),
             "index": _range(draw, 2, 3, integer=True),
             "alignment": draw(st.sampled_from(["front", "rear", {"choice": ["front", "rear"]}])),
         },
@@ -233,3 +239,27 @@ def test_bad_seed_is_rejected():
 
 PINNED_ADVERSARY = (8, "in")
 PINNED_VICTIM_X = 12.150834186828826
+
+
+def test_sample_time_shortage_names_the_field(monkeypatch):
+    from advtest.scenario import checks
+
+    monkeypatch.setattr(checks, "MAX_ENUMERATION", 0)  # too many cases: left to sampling
+    spec = ScenarioSpec.model_validate(
+        {
+            "name": "t",
+            "target": {"index": {"randint": [0, 5]}},
+            "environment_vehicles": {"count": 2, "within": 1},
+            "victim": {"distance": 2.0},
+        }
+    )
+    errors = []
+    for seed in range(50):
+        try:
+            layout = spec.sample(seed)
+        except ScenarioError as exc:
+            errors.append(exc)
+        else:
+            assert layout.target_slot.index != 0
+    assert errors
+    assert errors[0].problems[0].field_path == "environment_vehicles.count"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from pydantic import ValidationError
 
 from advtest.scenario.distributions import Choice, RandInt, Uniform, bounds, support
 from advtest.scenario.errors import ScenarioError
@@ -54,9 +55,9 @@ def test_distribution_syntax():
 
 def test_models_are_frozen_and_strict():
     spec = make()
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         spec.name = "other"  # type: ignore[misc]
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="Extra inputs"):
         make(bogus=1)
 
 
@@ -73,15 +74,20 @@ def test_models_are_frozen_and_strict():
         ({"episode": {"timeout": 0}}, "episode.timeout", "greater than 0"),
         ({"episode": {"control_hz": -1}}, "episode.control_hz", "greater than 0"),
         ({"lot": {"rows": []}}, "lot.rows", "one or two"),
-        ({"lot": {"rows": [{"side": "north", "slots": 3}, {"side": "north", "slots": 3}]}},
-         "lot.rows", "different sides"),
-        ({"environment_vehicles": {"within": 0}}, "environment_vehicles.within", "greater than or equal to 1"),
+        (
+            {"lot": {"rows": [{"side": "north", "slots": 3}, {"side": "north", "slots": 3}]}},
+            "lot.rows",
+            "different sides",
+        ),
+        (
+            {"environment_vehicles": {"within": 0}},
+            "environment_vehicles.within",
+            "greater than or equal to 1",
+        ),
         ({"name": "a/b"}, "name", "pattern"),
     ],
 )
 def test_structural_errors(overrides, path, fragment):
-    from pydantic import ValidationError
-
     with pytest.raises(ValidationError) as info:
         make(**overrides)
     errors = info.value.errors()
@@ -97,22 +103,38 @@ def test_structural_errors(overrides, path, fragment):
         ({"target": {"index": 4, "row": "south"}}, "target.row"),
         ({"adversaries": [{"slot_offset": 0}]}, "adversaries.0.slot_offset"),
         ({"adversaries": [{"slot_offset": {"randint": [-1, 1]}}]}, "adversaries.0.slot_offset"),
-        ({"target": {"index": 9}, "adversaries": [{"slot_offset": 1}]},
-         "adversaries.0.slot_offset"),
-        ({"adversaries": [{"slot_offset": {"choice": [-1, 1]}}, {"slot_offset": 1}]},
-         "adversaries.1.slot_offset"),
-        ({"adversaries": [{"slot_offset": 1}], "environment_vehicles": {"slots": [1]}},
-         "environment_vehicles.slots.0"),
+        (
+            {"target": {"index": 9}, "adversaries": [{"slot_offset": 1}]},
+            "adversaries.0.slot_offset",
+        ),
+        (
+            {"adversaries": [{"slot_offset": {"choice": [-1, 1]}}, {"slot_offset": 1}]},
+            "adversaries.1.slot_offset",
+        ),
+        (
+            {"adversaries": [{"slot_offset": 1}], "environment_vehicles": {"slots": [1]}},
+            "environment_vehicles.slots.0",
+        ),
         ({"environment_vehicles": {"slots": [1, 1]}}, "environment_vehicles.slots.1"),
         ({"environment_vehicles": {"slots": [0]}}, "environment_vehicles.slots.0"),
         ({"environment_vehicles": {"slots": [1], "count": 2}}, "environment_vehicles.count"),
         ({"environment_vehicles": {"count": 3, "within": 1}}, "environment_vehicles.count"),
-        ({"adversaries": [{"slot_offset": {"choice": [-1, 1]}}],
-          "environment_vehicles": {"count": 2, "within": 1}}, "environment_vehicles.count"),
+        (
+            {
+                "adversaries": [{"slot_offset": {"choice": [-1, 1]}}],
+                "environment_vehicles": {"count": 2, "within": 1},
+            },
+            "environment_vehicles.count",
+        ),
         ({"lot": {"slot_width": {"uniform": [1.9, 3.0]}}}, "lot.slot_width"),
         ({"lot": {"slot_depth": 4.0}}, "lot.slot_depth"),
-        ({"adversaries": [{"slot_offset": 1}], "adversary_vehicle": {"length": 6.0,
-          "wheelbase": 3.5}}, "lot.slot_depth"),
+        (
+            {
+                "adversaries": [{"slot_offset": 1}],
+                "adversary_vehicle": {"length": 6.0, "wheelbase": 3.5},
+            },
+            "lot.slot_depth",
+        ),
         ({"victim": {"lateral": {"uniform": [-2.7, 0]}}}, "victim.lateral"),
         ({"victim": {"distance": 30}}, "victim.distance"),
         ({"victim": {"distance": -30}}, "victim.distance"),

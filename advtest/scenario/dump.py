@@ -28,7 +28,7 @@ def _draws_from_layout(spec: ScenarioSpec, layout: Layout) -> Draws:
     """Best-effort reconstruction of the draws from the layout's geometry alone."""
     lot = layout.lot
     target = layout.target_slot
-    per_row = {row.side: 0 for row in spec.lot.rows}
+    per_row: dict[str, int] = {row.side: 0 for row in spec.lot.rows}
     for slot in lot.slots:
         per_row[slot.row] = per_row.get(slot.row, 0) + 1
     row_slots = [s for s in lot.slots if s.row == target.row]

@@ -52,9 +52,7 @@ def boxes_overlap(a: Box, b: Box) -> bool:
     return True
 
 
-def max_abs_trig_extent(
-    sin_coeff: float, cos_coeff: float, lo_rad: float, hi_rad: float
-) -> float:
+def max_abs_trig_extent(sin_coeff: float, cos_coeff: float, lo_rad: float, hi_rad: float) -> float:
     """Max of ``sin_coeff*|sin h| + cos_coeff*|cos h|`` over ``h`` in ``[lo_rad, hi_rad]``.
 
     With ``sin_coeff = length/2`` and ``cos_coeff = width/2`` this is the half extent across x

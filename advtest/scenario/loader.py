@@ -92,8 +92,9 @@ class _LocatingLoader(yaml.SafeLoader):
             try:
                 hash(key)
             except TypeError:
-                raise _YamlProblem("a mapping key must be a plain value",
-                                   key_node.start_mark.line + 1) from None
+                raise _YamlProblem(
+                    "a mapping key must be a plain value", key_node.start_mark.line + 1
+                ) from None
             if key in result:
                 raise _YamlProblem(f"duplicate key {key!r}", key_node.start_mark.line + 1)
             result[key] = self.construct_object(value_node, deep=True)
@@ -174,21 +175,18 @@ def _message(error: Any) -> str:
         return text
     if kind == "string_pattern_mismatch" and loc == ("name",):
         return (
-            "must be 1 to 64 letters, digits, '_', '.' or '-', "
-            "starting with a letter, digit or '_'"
+            "must be 1 to 64 letters, digits, '_', '.' or '-', starting with a letter, digit or '_'"
         )
     if kind == "missing":
         return "required key is missing"
     if kind == "value_error" and message.startswith("Value error, "):
-        return message[len("Value error, "):]
+        return message[len("Value error, ") :]
     if kind in ("model_type", "dict_type"):
         return f"expected a mapping, got {type(error.get('input')).__name__}"
     return message
 
 
-def _problems_from_validation(
-    exc: ValidationError, data: Any, filename: str
-) -> list[Problem]:
+def _problems_from_validation(exc: ValidationError, data: Any, filename: str) -> list[Problem]:
     problems = []
     for error in exc.errors(include_url=False):
         loc = tuple(part for part in error["loc"] if isinstance(part, str | int))
@@ -283,12 +281,10 @@ def load_scenario_text(
         raise ScenarioError.single("empty scenario file", file=filename, line=1)
     data = _parse_yaml(decoded, filename)
     if data is None:
-        raise ScenarioError.single("empty scenario file (no YAML document)", file=filename,
-                                   line=1)
+        raise ScenarioError.single("empty scenario file (no YAML document)", file=filename, line=1)
     if not isinstance(data, dict):
         raise ScenarioError.single(
-            f"the top level must be a mapping of keys (name, lot, target, ...), "
-            f"got {_kind(data)}",
+            f"the top level must be a mapping of keys (name, lot, target, ...), got {_kind(data)}",
             file=filename,
             line=getattr(data, "line", 1),
         )

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
 import numpy as np
 
 from advtest.scenario.checks import free_env_offsets
@@ -69,8 +70,15 @@ def build_lot(
         y = sign * (aisle_width / 2 + slot_depth / 2)
         for i in range(n):
             slots.append(
-                Slot(side, i, (i + 0.5) * slot_width, y, SLOT_HEADING_RAD[side], slot_width,
-                     slot_depth)
+                Slot(
+                    side,
+                    i,
+                    (i + 0.5) * slot_width,
+                    y,
+                    SLOT_HEADING_RAD[side],
+                    slot_width,
+                    slot_depth,
+                )
             )
     longest = max(n for _, n in rows)
     sides = {side for side, _ in rows}
@@ -94,8 +102,9 @@ def block_area(slot: Slot, aisle_width: float) -> Box:
     sign = 1.0 if slot.heading_rad > 0 else -1.0
     back = sign * (aisle_width / 2 + slot.depth_m)
     front = -sign * aisle_width / 2
-    return Box(slot.x_m, (back + front) / 2, slot.depth_m + aisle_width, slot.width_m,
-               slot.heading_rad)
+    return Box(
+        slot.x_m, (back + front) / 2, slot.depth_m + aisle_width, slot.width_m, slot.heading_rad
+    )
 
 
 def parked_pose(slot: Slot, facing: str) -> Pose:
@@ -112,7 +121,7 @@ def _draw_all(spec: ScenarioSpec, seed: int) -> Draws:
     aisle_width = float(draw(lot.aisle_width, rng))
     end_margin = float(draw(lot.end_margin, rng))
     row_slots = tuple(int(draw(row.slots, rng)) for row in lot.rows)
-    slots_of = {row.side: n for row, n in zip(lot.rows, row_slots, strict=True)}
+    slots_of: dict[str, int] = {row.side: n for row, n in zip(lot.rows, row_slots, strict=True)}
 
     target = spec.target
     target_row = str(draw(target.row, rng)) if target.row is not None else lot.rows[0].side
@@ -130,11 +139,13 @@ def _draw_all(spec: ScenarioSpec, seed: int) -> Draws:
         offset = int(draw(adversary.slot_offset, rng))
         facing = str(draw(adversary.facing, rng))
         if offset == 0 or offset in {o for o, _ in adversaries}:
-            raise ScenarioError.single(f"drew a taken slot offset {offset}",
-                                       f"adversaries.{i}.slot_offset")
+            raise ScenarioError.single(
+                f"drew a taken slot offset {offset}", f"adversaries.{i}.slot_offset"
+            )
         if not 0 <= target_index + offset < n_slots:
-            raise ScenarioError.single(f"drew offset {offset}, outside the row",
-                                       f"adversaries.{i}.slot_offset")
+            raise ScenarioError.single(
+                f"drew offset {offset}, outside the row", f"adversaries.{i}.slot_offset"
+            )
         adversaries.append((offset, facing))
 
     env = spec.environment_vehicles
@@ -188,8 +199,7 @@ def _build(spec: ScenarioSpec, seed: int, d: Draws) -> Layout:
     )
     target_slot = lot.slot(d.target_row, d.target_index)
     target_heading = (
-        target_slot.heading_rad if d.alignment == "front"
-        else flip_heading(target_slot.heading_rad)
+        target_slot.heading_rad if d.alignment == "front" else flip_heading(target_slot.heading_rad)
     )
     adversaries = []
     for offset, facing in d.adversaries:

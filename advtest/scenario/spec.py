@@ -92,17 +92,19 @@ class Row(_Model):
 class LotSpec(_Model):
     """The lot: an aisle along x with one or two rows of slots, walls around it."""
 
-    slot_width: FloatParam = Field(2.7, description="Slot width along the aisle, metres.")
-    slot_depth: FloatParam = Field(5.5, description="Slot depth across the aisle, metres.")
-    aisle_width: FloatParam = Field(7.0, description="Aisle width, metres.")
+    slot_width: FloatParam = Field(default=2.7, description="Slot width along the aisle, metres.")
+    slot_depth: FloatParam = Field(default=5.5, description="Slot depth across the aisle, metres.")
+    aisle_width: FloatParam = Field(default=7.0, description="Aisle width, metres.")
     rows: tuple[Row, ...] = Field(
-        (Row(side="north", slots=10),),
+        default=(Row(side="north", slots=10),),
         description="One or two rows with distinct sides.",
     )
     end_margin: FloatParam = Field(
-        14.0, description="Aisle length beyond the last slot at each end, metres."
+        default=14.0, description="Aisle length beyond the last slot at each end, metres."
     )
-    wall_thickness: PositiveFloat = Field(0.5, description="Thickness of the walls, metres.")
+    wall_thickness: PositiveFloat = Field(
+        default=0.5, description="Thickness of the walls, metres."
+    )
 
     @field_validator("rows")
     @classmethod
@@ -125,11 +127,11 @@ class TargetSpec(_Model):
     """The slot the victim must park in."""
 
     row: SideParam | None = Field(
-        None, description="Row of the target slot; omitted: the lot's first row."
+        default=None, description="Row of the target slot; omitted: the lot's first row."
     )
     index: IntParam = Field(description="Slot index in the row, 0 at the west end.")
     alignment: AlignmentParam = Field(
-        Choice(choice=("front", "rear")),
+        default=Choice(choice=("front", "rear")),
         description="front: park nose-in; rear: reverse in.",
     )
 
@@ -145,7 +147,7 @@ class EnvSlot(_Model):
 
     offset: Int = Field(description="Slot offset from the target in the target's row.")
     facing: Facing | None = Field(
-        None, description="in (nose in) or out; omitted: environment_vehicles.facing."
+        default=None, description="in (nose in) or out; omitted: environment_vehicles.facing."
     )
 
 
@@ -153,16 +155,19 @@ class EnvironmentVehiclesSpec(_Model):
     """Static parked cars (E) in the target's row."""
 
     count: IntParam | None = Field(
-        None, description="How many (default 0, or the number of explicit slots)."
+        default=None, description="How many (default 0, or the number of explicit slots)."
     )
     within: Int = Field(
-        2, ge=1, le=1000, description="Max |slot offset| from the target for random placement."
+        default=2,
+        ge=1,
+        le=1000,
+        description="Max |slot offset| from the target for random placement.",
     )
     slots: tuple[Annotated[EnvSlot, BeforeValidator(_env_slot)], ...] | None = Field(
-        None, description="Explicit slot offsets (ints or {offset, facing}); then no draw."
+        default=None, description="Explicit slot offsets (ints or {offset, facing}); then no draw."
     )
     facing: FacingParam | None = Field(
-        None, description="in, out or a choice; omitted: each car random in/out."
+        default=None, description="in, out or a choice; omitted: each car random in/out."
     )
 
     def effective_count(self) -> IntParam:
@@ -176,22 +181,22 @@ class AdversarySpec(_Model):
     """An adversary vehicle (A) parked in a slot of the target's row."""
 
     slot_offset: IntParam = Field(description="Slot offset from the target, non-zero.")
-    facing: FacingParam = Field("in", description="in (nose in, exits reversing) or out.")
+    facing: FacingParam = Field(default="in", description="in (nose in, exits reversing) or out.")
 
 
 class VictimSpec(_Model):
     """Where the victim (V) starts: in the aisle, west of the target."""
 
     distance: FloatParam = Field(
-        Uniform(uniform=(8.0, 14.0)),
+        default=Uniform(uniform=(8.0, 14.0)),
         description="Metres along the aisle from the target slot centre back to -x.",
     )
     lateral: FloatParam = Field(
-        Uniform(uniform=(-1.0, 1.0)),
+        default=Uniform(uniform=(-1.0, 1.0)),
         description="Metres from the aisle centre line (+ is north).",
     )
     heading: FloatParam = Field(
-        Uniform(uniform=(-10.0, 10.0)),
+        default=Uniform(uniform=(-10.0, 10.0)),
         description="Degrees counter-clockwise from +x.",
     )
 
@@ -199,9 +204,13 @@ class VictimSpec(_Model):
 class EpisodeSpec(_Model):
     """Episode timing."""
 
-    timeout: PositiveFloat = Field(120.0, description="Episode timeout, seconds.")
-    control_hz: PositiveFloat = Field(10.0, le=1000, description="Control steps per second.")
-    physics_substeps: Int = Field(2, ge=1, le=100, description="Physics steps per control step.")
+    timeout: PositiveFloat = Field(default=120.0, description="Episode timeout, seconds.")
+    control_hz: PositiveFloat = Field(
+        default=10.0, le=1000, description="Control steps per second."
+    )
+    physics_substeps: Int = Field(
+        default=2, ge=1, le=100, description="Physics steps per control step."
+    )
 
     def to_settings(self) -> EpisodeSettings:
         """The layout's episode settings."""
@@ -211,9 +220,9 @@ class EpisodeSpec(_Model):
 class SuccessSpec(_Model):
     """Tolerances for the victim counting as parked."""
 
-    position: PositiveFloat = Field(0.5, description="Position error, metres.")
-    heading: PositiveFloat = Field(10.0, description="Heading error, degrees.")
-    speed: PositiveFloat = Field(0.3, description="Speed, metres per second.")
+    position: PositiveFloat = Field(default=0.5, description="Position error, metres.")
+    heading: PositiveFloat = Field(default=10.0, description="Heading error, degrees.")
+    speed: PositiveFloat = Field(default=0.3, description="Speed, metres per second.")
 
     def to_tolerances(self) -> SuccessTolerances:
         """The layout's success tolerances."""
@@ -223,16 +232,22 @@ class SuccessSpec(_Model):
 class VehicleSpec(_Model):
     """Vehicle geometry and limits (degrees here; the layout gets radians)."""
 
-    length: PositiveFloat = Field(4.5, description="Length, metres.")
-    width: PositiveFloat = Field(1.8, description="Width, metres.")
-    wheelbase: PositiveFloat = Field(2.7, description="Wheelbase, metres.")
-    rear_overhang: NonNegativeFloat = Field(0.9, description="Rear bumper to rear axle, metres.")
-    max_steer: PositiveFloat = Field(35.0, lt=90, description="Max steering angle, degrees.")
-    max_steer_rate: PositiveFloat = Field(60.0, description="Max steering rate, degrees/second.")
-    max_accel: PositiveFloat = Field(2.0, description="Max acceleration, m/s^2.")
-    max_brake: PositiveFloat = Field(4.0, description="Max braking deceleration, m/s^2.")
-    max_speed: PositiveFloat = Field(3.0, description="Max forward speed, m/s.")
-    max_reverse_speed: PositiveFloat = Field(2.0, description="Max reverse speed, m/s.")
+    length: PositiveFloat = Field(default=4.5, description="Length, metres.")
+    width: PositiveFloat = Field(default=1.8, description="Width, metres.")
+    wheelbase: PositiveFloat = Field(default=2.7, description="Wheelbase, metres.")
+    rear_overhang: NonNegativeFloat = Field(
+        default=0.9, description="Rear bumper to rear axle, metres."
+    )
+    max_steer: PositiveFloat = Field(
+        default=35.0, lt=90, description="Max steering angle, degrees."
+    )
+    max_steer_rate: PositiveFloat = Field(
+        default=60.0, description="Max steering rate, degrees/second."
+    )
+    max_accel: PositiveFloat = Field(default=2.0, description="Max acceleration, m/s^2.")
+    max_brake: PositiveFloat = Field(default=4.0, description="Max braking deceleration, m/s^2.")
+    max_speed: PositiveFloat = Field(default=3.0, description="Max forward speed, m/s.")
+    max_reverse_speed: PositiveFloat = Field(default=2.0, description="Max reverse speed, m/s.")
 
     def to_params(self) -> VehicleParams:
         """The layout's vehicle parameters, SI units with radians."""
@@ -256,7 +271,7 @@ class Expectation(_Model):
     metric: MetricName = Field(description="Metric key of results.json.")
     op: Literal[">=", "<=", ">", "<"] = Field(description="Comparison against value.")
     value: Float = Field(description="Threshold, in the metric's unit.")
-    confidence: Float = Field(0.95, gt=0, lt=1, description="Confidence level of the test.")
+    confidence: Float = Field(default=0.95, gt=0, lt=1, description="Confidence level of the test.")
 
 
 class ScenarioSpec(_Model):
@@ -270,24 +285,24 @@ class ScenarioSpec(_Model):
         pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$",
         description="Short id used in file names: letters, digits, _ . - (at most 64).",
     )
-    description: str = Field("", max_length=4000, description="What the scenario tests.")
-    lot: LotSpec = Field(LotSpec(), description="The parking lot.")
+    description: str = Field(default="", max_length=4000, description="What the scenario tests.")
+    lot: LotSpec = Field(default=LotSpec(), description="The parking lot.")
     target: TargetSpec = Field(description="The victim's target slot.")
     environment_vehicles: EnvironmentVehiclesSpec = Field(
-        EnvironmentVehiclesSpec(), description="Static parked cars."
+        default=EnvironmentVehiclesSpec(), description="Static parked cars."
     )
     adversaries: tuple[AdversarySpec, ...] = Field(
-        (), max_length=8, description="Adversary vehicles."
+        default=(), max_length=8, description="Adversary vehicles."
     )
-    victim: VictimSpec = Field(VictimSpec(), description="The victim's start.")
-    episode: EpisodeSpec = Field(EpisodeSpec(), description="Episode timing.")
-    success: SuccessSpec = Field(SuccessSpec(), description="Parking tolerances.")
-    vehicle: VehicleSpec = Field(VehicleSpec(), description="Victim (and default) vehicle.")
+    victim: VictimSpec = Field(default=VictimSpec(), description="The victim's start.")
+    episode: EpisodeSpec = Field(default=EpisodeSpec(), description="Episode timing.")
+    success: SuccessSpec = Field(default=SuccessSpec(), description="Parking tolerances.")
+    vehicle: VehicleSpec = Field(default=VehicleSpec(), description="Victim (and default) vehicle.")
     adversary_vehicle: VehicleSpec | None = Field(
-        None, description="Adversary vehicle; omitted: same as vehicle."
+        default=None, description="Adversary vehicle; omitted: same as vehicle."
     )
     expect: dict[AdversaryKind, tuple[Expectation, ...]] | None = Field(
-        None, description="Expectations per adversary kind, for the pytest plugin."
+        default=None, description="Expectations per adversary kind, for the pytest plugin."
     )
 
     _source_path: Path | None = PrivateAttr(None)
@@ -346,4 +361,3 @@ class ScenarioSpec(_Model):
         copy._source_path = path
         copy._sha256 = sha256
         return copy
-
