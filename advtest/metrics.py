@@ -10,7 +10,7 @@ Statistics use the standard library only (no scipy at run time):
 - a difference of rates is tested with the pooled two-proportion z test (two-sided);
 - a difference of means is tested with Welch's unequal-variance t test, on the per-episode
   values when they are given, else on the standard errors recovered from the stored ``_ci95``
-  intervals (``half_width / t_{0.975, n-1}``), which is the same test on summary statistics.
+  intervals (``(hi - mean) / t_{0.975, n-1}``), which is the same test on summary statistics.
 """
 
 from __future__ import annotations
@@ -295,15 +295,17 @@ def _rate(flags: Sequence[bool]) -> tuple[float, list[float]]:
 
 
 def _mean(values: Sequence[float]) -> tuple[float, list[float]]:
+    # Every mean metric counts or measures something non-negative: clip the t interval at 0.
     lo, hi = mean_interval(values)
-    return float(math.fsum(values) / len(values)), [lo, hi]
+    return float(math.fsum(values) / len(values)), [max(0.0, lo), hi]
 
 
 def summarize(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     """Aggregate a run's records into the ``metrics`` dict of ``results.json``.
 
     Every rate comes with a Wilson 95% interval and every mean with a Student t 95% interval,
-    under the key suffixed ``_ci95`` as ``[lo, hi]``. ``by_alignment`` splits the success rate
+    under the key suffixed ``_ci95`` as ``[lo, hi]`` (mean intervals clipped at 0, every mean
+    metric being non-negative). ``by_alignment`` splits the success rate
     by target alignment; an alignment with no episodes has ``success_rate`` None.
 
     Args:
@@ -376,11 +378,14 @@ class MetricChange:
 
 
 def _standard_error_from_ci(metrics: Mapping[str, Any], key: str, n: int) -> float:
-    """Standard error of a mean recovered from its stored Student t 95% interval."""
+    """Standard error of a mean recovered from its stored Student t 95% interval.
+
+    The upper half-width is used: ``summarize`` clips the lower bound at 0.
+    """
     ci = metrics.get(f"{key}_ci95")
-    if not ci or n < 2:
+    if not ci or n < 2 or metrics.get(key) is None:
         return 0.0
-    half = (float(ci[1]) - float(ci[0])) / 2.0
+    half = max(0.0, float(ci[1]) - float(metrics[key]))
     return half / student_t_ppf(0.975, n - 1)
 
 

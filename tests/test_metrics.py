@@ -155,9 +155,9 @@ def test_summarize_rates_and_means():
     assert m["success_rate"] == 0.5
     assert m["success_rate_ci95"] == pytest.approx(list(wilson_interval(2, 4)))
     assert m["alignment_error_deg"] == 9.0
-    assert m["alignment_error_deg_ci95"] == pytest.approx(
-        list(mean_interval([2.0, 4.0, 30.0, 0.0]))
-    )
+    lo, hi = mean_interval([2.0, 4.0, 30.0, 0.0])
+    assert lo < 0.0  # the t interval of a non-negative metric is clipped at 0
+    assert m["alignment_error_deg_ci95"] == pytest.approx([0.0, hi])
     assert m["reverse_changes"] == 2.0
     assert m["timeout_rate"] == 0.25 and m["policy_fault_rate"] == 0.25
     assert m["by_alignment"]["front"] == {
@@ -243,6 +243,18 @@ def test_compare_means_from_ci_matches_welch_on_values():
     assert from_ci.p_value == pytest.approx(with_values.p_value, rel=1e-6)
     vals = episode_values(a)["alignment_error_deg"], episode_values(b)["alignment_error_deg"]
     assert with_values.p_value == pytest.approx(welch_test(*vals))
+
+
+def test_compare_from_clipped_ci_matches_welch_on_values():
+    a = [record(i, collisions={"victim": 0, "environment": int(i == 0), "wall": 0})
+         for i in range(10)]
+    b = [record(i, collisions={"victim": 0, "environment": int(i < 4), "wall": 0})
+         for i in range(10)]
+    ma, mb = summarize(a), summarize(b)
+    assert ma["collisions_env_ci95"][0] == 0.0
+    from_ci = {c.metric: c for c in compare(ma, mb)}["collisions_env"]
+    vals = episode_values(a)["collisions_env"], episode_values(b)["collisions_env"]
+    assert from_ci.p_value == pytest.approx(welch_test(*vals), rel=1e-6)
 
 
 def test_compare_identical_runs_are_not_significant():

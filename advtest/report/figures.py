@@ -239,9 +239,13 @@ def draw_layout(
         ),
         xytext=(target.x_m, target.y_m),
         arrowprops={"arrowstyle": "-|>", "color": TARGET_COLOUR, "lw": 1.5},
-        zorder=6,
+        zorder=8,
     )
-    ax.plot([target.x_m], [target.y_m], "o", color=TARGET_COLOUR, markersize=5, zorder=6)
+    # Above the cars, so that the target stays visible under a parked victim.
+    ax.plot(
+        [target.x_m], [target.y_m], "o", color=TARGET_COLOUR, markersize=5,
+        markeredgecolor="white", markeredgewidth=0.8, zorder=8,
+    )
     for pose in layout.parked:
         draw_car(ax, pose, layout.victim_params, colour=PARKED_COLOUR, zorder=4)
     if show_adversary_starts:
