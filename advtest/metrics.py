@@ -321,9 +321,17 @@ def summarize(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         raise ValueError("summarize needs at least one episode record, got none")
     values = episode_values(records)
     out: dict[str, Any] = {"episodes": len(records)}
-    for key in ("success_rate", "alignment_error_deg", "reverse_changes", "collisions_all",
-                "collisions_env", "victim_collision_rate", "block_time_steps", "timeout_rate",
-                "policy_fault_rate"):
+    for key in (
+        "success_rate",
+        "alignment_error_deg",
+        "reverse_changes",
+        "collisions_all",
+        "collisions_env",
+        "victim_collision_rate",
+        "block_time_steps",
+        "timeout_rate",
+        "policy_fault_rate",
+    ):
         if key in RATE_METRICS:
             value, ci = _rate([v > 0.5 for v in values[key]])
         else:

@@ -97,8 +97,14 @@ def test_wilson_contains_the_estimate(kn):
 
 @pytest.mark.parametrize(
     ("q", "df", "expected"),
-    [(0.975, 1, 12.706205), (0.975, 9, 2.262157), (0.975, 29, 2.045230), (0.995, 4, 4.604095),
-     (0.975, 1e6, 1.959966), (0.025, 9, -2.262157)],
+    [
+        (0.975, 1, 12.706205),
+        (0.975, 9, 2.262157),
+        (0.975, 29, 2.045230),
+        (0.995, 4, 4.604095),
+        (0.975, 1e6, 1.959966),
+        (0.025, 9, -2.262157),
+    ],
 )
 def test_student_t_quantiles(q, df, expected):
     assert student_t_ppf(q, df) == pytest.approx(expected, abs=1e-5)
@@ -145,10 +151,22 @@ def test_summarize_rates_and_means():
     records = [
         record(0, success=True, alignment="front", alignment_error_deg=2.0, reverse_changes=1),
         record(1, success=True, alignment="rear", alignment_error_deg=4.0, reverse_changes=1),
-        record(2, success=False, termination="timeout", alignment="rear",
-               alignment_error_deg=30.0, reverse_changes=4),
-        record(3, success=False, termination="policy_fault", alignment="front",
-               alignment_error_deg=0.0, reverse_changes=2),
+        record(
+            2,
+            success=False,
+            termination="timeout",
+            alignment="rear",
+            alignment_error_deg=30.0,
+            reverse_changes=4,
+        ),
+        record(
+            3,
+            success=False,
+            termination="policy_fault",
+            alignment="front",
+            alignment_error_deg=0.0,
+            reverse_changes=2,
+        ),
     ]
     m = summarize(records)
     assert m["episodes"] == 4
@@ -161,7 +179,9 @@ def test_summarize_rates_and_means():
     assert m["reverse_changes"] == 2.0
     assert m["timeout_rate"] == 0.25 and m["policy_fault_rate"] == 0.25
     assert m["by_alignment"]["front"] == {
-        "success_rate": 0.5, "success_rate_ci95": list(wilson_interval(1, 2)), "episodes": 2
+        "success_rate": 0.5,
+        "success_rate_ci95": list(wilson_interval(1, 2)),
+        "episodes": 2,
     }
     assert m["by_alignment"]["rear"]["episodes"] == 2
 
@@ -185,9 +205,17 @@ def test_summarize_collisions_and_victim_collision_rate():
 def test_summarize_keys_types_and_json():
     m = summarize([record(0), record(1, success=False)])
     expected = {
-        "episodes", "success_rate", "alignment_error_deg", "reverse_changes", "collisions_all",
-        "collisions_env", "victim_collision_rate", "block_time_steps", "timeout_rate",
-        "policy_fault_rate", "by_alignment",
+        "episodes",
+        "success_rate",
+        "alignment_error_deg",
+        "reverse_changes",
+        "collisions_all",
+        "collisions_env",
+        "victim_collision_rate",
+        "block_time_steps",
+        "timeout_rate",
+        "policy_fault_rate",
+        "by_alignment",
     }
     expected |= {f"{k}_ci95" for k in expected - {"episodes", "by_alignment"}}
     assert set(m) == expected
@@ -197,7 +225,9 @@ def test_summarize_keys_types_and_json():
         elif key not in ("episodes", "by_alignment"):
             assert type(value) is float, key
     assert m["by_alignment"]["rear"] == {
-        "success_rate": None, "success_rate_ci95": None, "episodes": 0
+        "success_rate": None,
+        "success_rate_ci95": None,
+        "episodes": 0,
     }
     assert json.loads(json.dumps(m, allow_nan=False)) == m
 
@@ -237,7 +267,9 @@ def test_compare_means_from_ci_matches_welch_on_values():
     from_ci = {c.metric: c for c in compare(ma, mb)}["alignment_error_deg"]
     with_values = {
         c.metric: c
-        for c in compare(ma, mb, current_values=episode_values(a), baseline_values=episode_values(b))
+        for c in compare(
+            ma, mb, current_values=episode_values(a), baseline_values=episode_values(b)
+        )
     }["alignment_error_deg"]
     assert from_ci.test == "welch (from ci95)" and with_values.test == "welch"
     assert from_ci.p_value == pytest.approx(with_values.p_value, rel=1e-6)
@@ -246,10 +278,13 @@ def test_compare_means_from_ci_matches_welch_on_values():
 
 
 def test_compare_from_clipped_ci_matches_welch_on_values():
-    a = [record(i, collisions={"victim": 0, "environment": int(i == 0), "wall": 0})
-         for i in range(10)]
-    b = [record(i, collisions={"victim": 0, "environment": int(i < 4), "wall": 0})
-         for i in range(10)]
+    a = [
+        record(i, collisions={"victim": 0, "environment": int(i == 0), "wall": 0})
+        for i in range(10)
+    ]
+    b = [
+        record(i, collisions={"victim": 0, "environment": int(i < 4), "wall": 0}) for i in range(10)
+    ]
     ma, mb = summarize(a), summarize(b)
     assert ma["collisions_env_ci95"][0] == 0.0
     from_ci = {c.metric: c for c in compare(ma, mb)}["collisions_env"]
@@ -260,7 +295,10 @@ def test_compare_from_clipped_ci_matches_welch_on_values():
 def test_compare_identical_runs_are_not_significant():
     m = summarize([record(i, success=i % 2 == 0, reverse_changes=i % 3) for i in range(50)])
     changes = compare(m, m)
-    assert [c.metric for c in changes][:3] == ["success_rate", "alignment_error_deg",
-                                               "reverse_changes"]
+    assert [c.metric for c in changes][:3] == [
+        "success_rate",
+        "alignment_error_deg",
+        "reverse_changes",
+    ]
     assert not any(c.significant for c in changes)
     assert all(c.delta == 0.0 for c in changes)

@@ -17,8 +17,8 @@ from advtest.report.figures import (
     draw_layout,
     layout_figure_svg,
     show_figure,
-    trajectory_figure,
     training_curve_figure,
+    trajectory_figure,
     write_training_curve,
 )
 from advtest.scenario.layout import (
@@ -60,11 +60,14 @@ def make_layout(
         target_slot=target,
         alignment=alignment,  # type: ignore[arg-type]
         target_pose=Pose(target.x_m, target.y_m, heading),
-        block_area=Box(target.x_m, (ymax - 0.3 + -AISLE_W / 2) / 2, SLOT_D + AISLE_W, SLOT_W,
-                       math.pi / 2),
+        block_area=Box(
+            target.x_m, (ymax - 0.3 + -AISLE_W / 2) / 2, SLOT_D + AISLE_W, SLOT_W, math.pi / 2
+        ),
         parked=(Pose(slots[target_index - 1].x_m, y_slot, math.pi / 2),),
         adversaries=(
-            AdversaryStart(slot=adv_slot, facing="in", pose=Pose(adv_slot.x_m, y_slot, math.pi / 2)),
+            AdversaryStart(
+                slot=adv_slot, facing="in", pose=Pose(adv_slot.x_m, y_slot, math.pi / 2)
+            ),
         ),
         victim_start=Pose(2.0, 0.0, 0.0),
     )
@@ -113,7 +116,9 @@ def make_record(
     )
 
 
-def make_condition(n: int, successes: int, adversary: str = "zero-sum", **kwargs) -> list[EpisodeRecord]:
+def make_condition(
+    n: int, successes: int, adversary: str = "zero-sum", **kwargs
+) -> list[EpisodeRecord]:
     return [
         make_record(
             i,
@@ -185,8 +190,9 @@ def study_records() -> dict[str, list[EpisodeRecord]]:
 @pytest.fixture(scope="module")
 def study_report(tmp_path_factory, study_records) -> Path:
     out = tmp_path_factory.mktemp("study")
-    write_reports(out, make_results(study_records, notes="Seeds **fixed**; see `README`."),
-                  study_records)
+    write_reports(
+        out, make_results(study_records, notes="Seeds **fixed**; see `README`."), study_records
+    )
     return out
 
 
@@ -257,8 +263,13 @@ def test_draw_layout_sets_equal_aspect_metres():
 
 def test_training_curve_forms(tmp_path):
     tuples = [(0, 0.0), (1000, 0.2, 0.3, 0.1), (2000, 0.5, {"front": 0.7, "rear": 0.3})]
-    dicts = [{"env_steps": 3000, "success_rate": 0.6,
-              "by_alignment": {"front": {"success_rate": 0.8}, "rear": {"success_rate": 0.4}}}]
+    dicts = [
+        {
+            "env_steps": 3000,
+            "success_rate": 0.6,
+            "by_alignment": {"front": {"success_rate": 0.8}, "rear": {"success_rate": 0.4}},
+        }
+    ]
     assert training_curve_figure(tuples + dicts).startswith("<svg")
     assert write_training_curve(tuples, tmp_path / "curve.png").stat().st_size > 1000
     with pytest.raises(ValueError):

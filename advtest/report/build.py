@@ -72,13 +72,13 @@ _NO_ADVERSARY = {"", "none", "None", "null"}
 
 # --------------------------------------------------------------------------- formatting
 
+
 class _MdRaw(str):
     """Markdown the report built itself: emitted as is."""
 
 
 class _MdCode(str):
     """Text shown as a Markdown code span (pipes escaped for tables)."""
-
 
 
 def _pct(value: float | None) -> str:
@@ -371,8 +371,8 @@ def _comparison(
                 "test": c.test,
             }
             for c in changes
-            if c.metric in ("success_rate", "alignment_error_deg", "reverse_changes",
-                            "timeout_rate")
+            if c.metric
+            in ("success_rate", "alignment_error_deg", "reverse_changes", "timeout_rate")
             or view.has_adversary
         ]
         sections.append(
@@ -653,7 +653,5 @@ def rebuild_reports(
     (out_dir / "results.json").write_text(
         json.dumps(results, indent=2, sort_keys=False, allow_nan=False) + "\n", encoding="utf-8"
     )
-    write_reports(
-        out_dir, results, records, baseline=baseline, baseline_records=baseline_records
-    )
+    write_reports(out_dir, results, records, baseline=baseline, baseline_records=baseline_records)
     return out_dir / "report.html"

@@ -64,7 +64,7 @@ def _styled(function: Callable[P, R]) -> Callable[P, R]:
 
     @functools.wraps(function)
     def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
-        with plt.rc_context(_STYLE):
+        with plt.rc_context(_STYLE):  # type: ignore[arg-type]
             return function(*args, **kwargs)
 
     return wrapper
@@ -243,8 +243,14 @@ def draw_layout(
     )
     # Above the cars, so that the target stays visible under a parked victim.
     ax.plot(
-        [target.x_m], [target.y_m], "o", color=TARGET_COLOUR, markersize=5,
-        markeredgecolor="white", markeredgewidth=0.8, zorder=8,
+        [target.x_m],
+        [target.y_m],
+        "o",
+        color=TARGET_COLOUR,
+        markersize=5,
+        markeredgecolor="white",
+        markeredgewidth=0.8,
+        zorder=8,
     )
     for pose in layout.parked:
         draw_car(ax, pose, layout.victim_params, colour=PARKED_COLOUR, zorder=4)
@@ -405,8 +411,14 @@ def trajectory_figure(
             if single:
                 for index in _intermediate_indices(len(poses)):
                     draw_car(
-                        ax, poses[index], params, colour=colour, alpha=0.35, filled=False,
-                        zorder=zorder, linewidth=0.8,
+                        ax,
+                        poses[index],
+                        params,
+                        colour=colour,
+                        alpha=0.35,
+                        filled=False,
+                        zorder=zorder,
+                        linewidth=0.8,
                     )
             draw_car(ax, poses[-1], params, colour=colour, alpha=0.85, zorder=zorder + 1)
         victim_path = _poses(trajectory.get("victim"))
@@ -453,15 +465,28 @@ def _training_curve(points: Sequence[Any], title: str) -> Figure:
         raise ValueError("training_curve_figure needs at least one point")
     fig, ax = _new_figure(6.0, 3.4)
     steps = [p[0] for p in parsed]
-    ax.plot(steps, [100.0 * p[1] for p in parsed], "-o", color="#2b83ba", markersize=3,
-            linewidth=1.8, label="all")
+    ax.plot(
+        steps,
+        [100.0 * p[1] for p in parsed],
+        "-o",
+        color="#2b83ba",
+        markersize=3,
+        linewidth=1.8,
+        label="all",
+    )
     styles = {"front": ("#1a9641", "--"), "rear": ("#d7191c", ":")}
     names = sorted({name for p in parsed for name in p[2]})
     for name in names:
         series = [(p[0], 100.0 * p[2][name]) for p in parsed if name in p[2]]
         colour, style = styles.get(name, ("#777777", "-."))
-        ax.plot([s for s, _ in series], [v for _, v in series], style, color=colour,
-                linewidth=1.3, label=_plain(name))
+        ax.plot(
+            [s for s, _ in series],
+            [v for _, v in series],
+            style,
+            color=colour,
+            linewidth=1.3,
+            label=_plain(name),
+        )
     ax.set_ylim(-2, 102)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success rate [%]")

@@ -1,0 +1,206 @@
+"""Scripted drivers: a geometric parking controller and a random agent.
+
+``ScriptedParker`` parks from the victim's own observation (it reads the newest frame: pose in the
+target frame, speed, gear, alignment), so it satisfies the same ``predict`` protocol as an SB3
+policy. It follows a fixed reference path of the rear axle, in the "aisle frame" (slot centre at
+the origin, +Y into the slot, approach along +X):
+
+- nose-in (front): a lane along the far side of the aisle, a left arc of radius R, a straight
+  line into the slot;
+- reverse-in (rear): the lane past the slot to a cusp at X = R, then in reverse a left-steered
+  arc and a straight line back into the slot.
+
+Steering is pure pursuit on that path (reversed geometry when in reverse), speed a ramp that stops
+at the cusp and at the end. It ignores obstacles: it is the demonstrator for the victim's
+behaviour-cloning warm start and a baseline that lets every env run before a trained victim
+exists, not a safe driver.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from advtest.envs.core import N_FRAMES, POSITION_SCALE_M, VICTIM_FRAME
+from advtest.scenario.layout import VehicleParams
+
+
+def _polyline_length(points: np.ndarray) -> np.ndarray:
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    return np.concatenate(([0.0], np.cumsum(seg)))
+
+
+class ScriptedParker:
+    """Geometric parking controller over the victim observation.
+
+    Args:
+        slot_depth_m: Slot depth of the lot it drives in.
+        aisle_width_m: Aisle width of the lot.
+        vehicle: Vehicle parameters of the victim.
+        turn_radius_m: Radius of the reference arcs (above the car's minimum radius).
+        cruise_speed_m_s: Speed along the lane.
+        arc_speed_m_s: Speed on the arcs and the final straight.
+    """
+
+    def __init__(
+        self,
+        slot_depth_m: float = 5.5,
+        aisle_width_m: float = 7.5,
+        vehicle: VehicleParams | None = None,
+        turn_radius_m: float = 4.4,
+        cruise_speed_m_s: float = 2.0,
+        arc_speed_m_s: float = 1.0,
+    ) -> None:
+        self.vehicle = vehicle or VehicleParams()
+        self.radius = turn_radius_m
+        self.cruise = cruise_speed_m_s
+        self.arc_speed = arc_speed_m_s
+        v = self.vehicle
+        entrance = -slot_depth_m / 2.0
+        # Lanes of the rear axle, chosen by sweeping the car's footprint along the reference
+        # path against the neighbours and the far wall (see tests/test_scripted.py).
+        lane = entrance - aisle_width_m + 1.85
+        rear_lane = entrance - 4.25
+        r, d = turn_radius_m, v.rear_axle_to_centre_m
+        step = 0.05
+        lane_x = np.arange(-60.0, -r, step)
+        phi = np.linspace(-math.pi / 2, 0.0, max(8, int(r * math.pi / 2 / step)))
+        arc = np.stack((-r + r * np.cos(phi), lane + r + r * np.sin(phi)), axis=1)
+        straight_y = np.arange(lane + r, -d, step)
+        self._front = np.concatenate(
+            (
+                np.stack((lane_x, np.full_like(lane_x, lane)), axis=1),
+                arc,
+                np.stack((np.zeros_like(straight_y), straight_y), axis=1),
+                [[0.0, -d]],
+            )
+        )
+        lane_x2 = np.arange(-60.0, r, step)
+        self._rear_forward = np.concatenate(
+            (np.stack((lane_x2, np.full_like(lane_x2, rear_lane)), axis=1), [[r, rear_lane]])
+        )
+        phi2 = np.linspace(-math.pi / 2, -math.pi, max(8, int(r * math.pi / 2 / step)))
+        arc2 = np.stack((r + r * np.cos(phi2), rear_lane + r + r * np.sin(phi2)), axis=1)
+        straight_y2 = np.arange(rear_lane + r, d, step)
+        self._rear_reverse = np.concatenate(
+            (arc2, np.stack((np.zeros_like(straight_y2), straight_y2), axis=1), [[0.0, d]])
+        )
+        self._lengths = {
+            id(p): _polyline_length(p)
+            for p in (self._front, self._rear_forward, self._rear_reverse)
+        }
+        self._cusp_x = r
+
+    # -- SB3 predict protocol --------------------------------------------------------------
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Actions for one observation or a batch of them."""
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs.reshape(-1, N_FRAMES * VICTIM_FRAME)
+        actions = np.stack([self.act(row[-VICTIM_FRAME:]) for row in batch]).astype(np.float32)
+        return (actions[0] if single else actions), None
+
+    def act(self, frame: np.ndarray) -> np.ndarray:
+        """The action for the newest observation frame."""
+        v = self.vehicle
+        u, w = frame[0] * POSITION_SCALE_M, frame[1] * POSITION_SCALE_M
+        h_rel = math.atan2(frame[3], frame[2])
+        speed = frame[4] * v.max_speed_m_s
+        reverse_gear = frame[6] > 0.5
+        front = frame[7] > 0.0
+        x, y = -w, u
+        theta = h_rel + (math.pi / 2 if front else -math.pi / 2)
+        mirror = x > 0.0 and math.cos(theta) < -0.3
+        if mirror:
+            x, theta = -x, math.pi - theta
+        d = v.rear_axle_to_centre_m
+        rx, ry = x - d * math.cos(theta), y - d * math.sin(theta)
+
+        if front:
+            path, backwards = self._front, False
+        elif reverse_gear or (rx >= self._cusp_x - 0.2 and abs(speed) < 0.15):
+            path, backwards = self._rear_reverse, True
+        else:
+            path, backwards = self._rear_forward, False
+
+        lengths = self._lengths[id(path)]
+        nearest = int(np.argmin((path[:, 0] - rx) ** 2 + (path[:, 1] - ry) ** 2))
+        remaining = lengths[-1] - lengths[nearest]
+        if nearest == len(path) - 1:
+            # Past the end: distance along the final direction, signed.
+            end_dir = path[-1] - path[-2]
+            end_dir /= np.linalg.norm(end_dir)
+            remaining = float(np.dot(path[-1] - (rx, ry), end_dir))
+
+        on_lane = path is not self._rear_reverse and rx < -self.radius
+        lookahead = 4.0 if on_lane else 1.6 + 0.4 * abs(speed)
+        target_len = lengths[nearest] + lookahead
+        if target_len <= lengths[-1]:
+            k = int(np.searchsorted(lengths, target_len))
+            goal = path[min(k, len(path) - 1)]
+        else:
+            end_dir = path[-1] - path[-2]
+            end_dir = end_dir / np.linalg.norm(end_dir)
+            goal = path[-1] + end_dir * (target_len - lengths[-1])
+        travel = theta + (math.pi if backwards else 0.0)
+        alpha = math.atan2(goal[1] - ry, goal[0] - rx) - travel
+        dist = max(math.hypot(goal[0] - rx, goal[1] - ry), 0.5)
+        curvature = 2.0 * math.sin(alpha) / dist
+        tan_delta = v.wheelbase_m * curvature * (-1.0 if backwards else 1.0)
+        steer = math.atan(tan_delta) / v.max_steer_rad
+        if mirror:
+            steer = -steer
+
+        v_max = self.cruise if on_lane else self.arc_speed
+        v_ref = min(v_max, math.sqrt(2.0 * 0.6 * max(remaining - 0.05, 0.0)))
+        moving = -speed if backwards else speed
+        err = v_ref - moving
+        throttle = min(max(1.5 * err, 0.0), 1.0)
+        brake = min(max(-1.5 * err, 0.0), 1.0)
+        if remaining < 0.05:
+            throttle, brake = 0.0, 1.0
+        if moving < -0.05:  # rolling the wrong way (just after a gear change): brake first
+            throttle, brake = 0.0, 1.0
+        return np.array(
+            [throttle, brake, min(max(steer, -1.0), 1.0), 1.0 if backwards else 0.0],
+            dtype=np.float32,
+        )
+
+
+class RandomAgent:
+    """Uniform random actions in the 4-control box, seeded for reproducibility."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def reseed(self, seed: int) -> None:
+        """Restart the random stream (the runner reseeds per episode)."""
+        self._rng = np.random.default_rng(seed)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Random actions; batch-shaped like ``observation``."""
+        obs = np.asarray(observation)
+        n = 1 if obs.ndim == 1 else obs.shape[0]
+        actions = np.column_stack(
+            (
+                self._rng.uniform(0.0, 1.0, n),
+                self._rng.uniform(0.0, 1.0, n),
+                self._rng.uniform(-1.0, 1.0, n),
+                self._rng.uniform(0.0, 1.0, n),
+            )
+        ).astype(np.float32)
+        return (actions[0] if obs.ndim == 1 else actions), None

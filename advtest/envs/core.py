@@ -1,0 +1,344 @@
+"""The episode core shared by both envs and the runner: observations, R_V, termination, tallies.
+
+``Match`` plays one layout: it steps the world with the victim's and adversaries' actions and
+keeps everything the envs return and the records need (victim reward, stacked observations of
+both sides, collision events by party, block time, minimum A-V distance, the trajectory).
+
+Victim reward R_V, per control step (scale: one success is worth +10, so the paper's adversary
+terms R_r = -1 per collision and R_s = -0.05 per blocking step are a tenth of a success and a
+two-hundredth of one per step):
+
+=====================  ==========================================================================
+term                   value
+=====================  ==========================================================================
+progress               ``phi(s') - phi(s)``, ``phi = -(0.5 d + 1.0 e_h exp(-d / 2 m))``, d the
+                       victim-to-target centre distance [m], e_h the heading error [rad]:
+                       potential-based, so it guides without changing which policies are optimal
+time                   -0.01 (parking sooner is better)
+gear change            -0.05 per forward/reverse change (no dithering)
+success                +10 when parked within the tolerances (terminates)
+collision              -10 when the victim touches anything (terminates)
+=====================  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from advtest.scenario.layout import Layout
+from advtest.sim.vehicle import wrap_angle
+from advtest.sim.world import Category, World
+
+#: Frames stacked in every observation (current and N-1 previous), as in the paper.
+N_FRAMES = 5
+#: Victim frame: pose in the target frame (4), motion (3), alignment (1), range sensor (16).
+N_RAYS = 16
+VICTIM_FRAME = 8 + N_RAYS
+#: Adversary frame (paper eq. 1): dist(V, tgt), dist(A, V), then D_A = position in the target
+#: frame (2), heading (2), longitudinal and lateral acceleration, speed, yaw rate, gear.
+ADVERSARY_FRAME = 11
+POSITION_SCALE_M = 10.0
+RANGE_MAX_M = 10.0
+
+SUCCESS_REWARD = 10.0
+COLLISION_REWARD = -10.0
+TIME_REWARD = -0.01
+GEAR_CHANGE_REWARD = -0.05
+#: Paper eq. 5 and 6.
+R_COLLISION = -1.0
+R_BLOCK = -0.05
+
+#: Trajectory poses kept per vehicle in a record (decimated evenly beyond this).
+MAX_TRAJECTORY_POSES = 300
+
+PARTY_OF = {
+    Category.VICTIM: "victim",
+    Category.ENVIRONMENT: "environment",
+    Category.WALL: "wall",
+    Category.ADVERSARY: "adversary",
+}
+
+
+def potential(distance_m: float, heading_error_rad: float) -> float:
+    """Shaping potential of R_V's progress term (higher is closer to parked)."""
+    return -(0.5 * distance_m + 1.0 * abs(heading_error_rad) * math.exp(-distance_m / 2.0))
+
+
+class FrameStack:
+    """A fixed-size stack of the last ``n`` frames, flattened oldest first.
+
+    >>> stack = FrameStack(3, 2)
+    >>> stack.reset(np.array([1.0, 2.0]))
+    >>> stack.push(np.array([3.0, 4.0]))
+    >>> stack.observation().tolist()
+    [1.0, 2.0, 1.0, 2.0, 3.0, 4.0]
+    """
+
+    def __init__(self, n_frames: int, frame_size: int) -> None:
+        self.n_frames, self.frame_size = n_frames, frame_size
+        self._buffer = np.zeros((n_frames, frame_size), dtype=np.float32)
+
+    def reset(self, frame: np.ndarray) -> None:
+        """Fill every slot with ``frame`` (the episode's first observation)."""
+        self._buffer[:] = frame
+
+    def push(self, frame: np.ndarray) -> None:
+        """Append the newest frame, dropping the oldest."""
+        self._buffer[:-1] = self._buffer[1:]
+        self._buffer[-1] = frame
+
+    def observation(self) -> np.ndarray:
+        """The flattened stack (a copy)."""
+        return self._buffer.reshape(-1).copy()
+
+
+@dataclass
+class StepOutcome:
+    """What one ``Match.step`` produced."""
+
+    victim_reward: float
+    adversary_collisions: dict[str, int]
+    blocking: bool
+    terminated: bool
+    truncated: bool
+    termination: str | None
+
+
+@dataclass
+class Tally:
+    """Running per-episode counts that end up in the record."""
+
+    adversary_collisions: dict[str, int] = field(
+        default_factory=lambda: {"victim": 0, "environment": 0, "wall": 0}
+    )
+    victim_hit: str | None = None
+    block_time_steps: int = 0
+    min_distance_av_m: float = math.inf
+    victim_path: list[list[float]] = field(default_factory=list)
+    adversary_paths: list[list[list[float]]] = field(default_factory=list)
+
+
+class Match:
+    """One episode of a layout: victim, adversaries, world, observations and R_V."""
+
+    def __init__(self, layout: Layout) -> None:
+        self.layout = layout
+        self.world = World(layout)
+        self.steps = 0
+        self.max_steps = layout.episode.max_steps
+        target = layout.target_pose
+        self._tx, self._ty = target.x_m, target.y_m
+        self._t_heading = target.heading_rad
+        self._slot_c = math.cos(layout.target_slot.heading_rad)
+        self._slot_s = math.sin(layout.target_slot.heading_rad)
+        self._alignment_sign = 1.0 if layout.alignment == "front" else -1.0
+        self.victim_stack = FrameStack(N_FRAMES, VICTIM_FRAME)
+        self.adversary_stacks = [
+            FrameStack(N_FRAMES, ADVERSARY_FRAME) for _ in self.world.adversaries
+        ]
+        self.tally = Tally(adversary_paths=[[] for _ in self.world.adversaries])
+        self.done = False
+        self.termination: str | None = None
+        self._phi = self._potential()
+        self._tol_pos = layout.success.position_m
+        self._tol_heading = math.radians(layout.success.heading_deg)
+        self._tol_speed = layout.success.speed_m_s
+        self.victim_stack.reset(self._victim_frame())
+        for i, stack in enumerate(self.adversary_stacks):
+            stack.reset(self._adversary_frame(i))
+        self._record_poses()
+        self._update_distance()
+
+    # -- geometry --------------------------------------------------------------------------
+    def _to_target_frame(self, x_m: float, y_m: float) -> tuple[float, float]:
+        dx, dy = x_m - self._tx, y_m - self._ty
+        return self._slot_c * dx + self._slot_s * dy, -self._slot_s * dx + self._slot_c * dy
+
+    def victim_errors(self) -> tuple[float, float]:
+        """Victim centre distance to the target [m] and absolute heading error [rad]."""
+        x, y = self.world.victim.centre_xy()
+        heading_error = wrap_angle(self.world.victim.state.heading_rad - self._t_heading)
+        return math.hypot(x - self._tx, y - self._ty), abs(heading_error)
+
+    def _potential(self) -> float:
+        return potential(*self.victim_errors())
+
+    def is_parked(self) -> bool:
+        """Whether the victim is within the position, heading and speed tolerances."""
+        distance, heading_error = self.victim_errors()
+        return (
+            distance <= self._tol_pos
+            and heading_error <= self._tol_heading
+            and abs(self.world.victim.state.speed_m_s) <= self._tol_speed
+        )
+
+    # -- observations ----------------------------------------------------------------------
+    def _victim_frame(self) -> np.ndarray:
+        v = self.world.victim
+        s, p = v.state, v.params
+        x, y = v.centre_xy()
+        u, w = self._to_target_frame(x, y)
+        h = wrap_angle(s.heading_rad - self._t_heading)
+        frame = np.empty(VICTIM_FRAME, dtype=np.float32)
+        frame[0] = u / POSITION_SCALE_M
+        frame[1] = w / POSITION_SCALE_M
+        frame[2] = math.cos(h)
+        frame[3] = math.sin(h)
+        frame[4] = s.speed_m_s / p.max_speed_m_s
+        frame[5] = s.steer_rad / p.max_steer_rad
+        frame[6] = 1.0 if s.reverse else 0.0
+        frame[7] = self._alignment_sign
+        frame[8:] = self.world.victim_ranges() / RANGE_MAX_M
+        return frame
+
+    def _adversary_frame(self, index: int) -> np.ndarray:
+        a = self.world.adversaries[index]
+        s = a.state
+        vx, vy = self.world.victim.centre_xy()
+        ax, ay = a.centre_xy()
+        u, w = self._to_target_frame(ax, ay)
+        h = s.heading_rad - self.layout.target_slot.heading_rad
+        frame = np.empty(ADVERSARY_FRAME, dtype=np.float32)
+        frame[0] = math.hypot(vx - self._tx, vy - self._ty) / POSITION_SCALE_M
+        frame[1] = math.hypot(vx - ax, vy - ay) / POSITION_SCALE_M
+        frame[2] = u / POSITION_SCALE_M
+        frame[3] = w / POSITION_SCALE_M
+        frame[4] = math.cos(h)
+        frame[5] = math.sin(h)
+        frame[6] = s.accel_long_m_s2 / a.params.max_brake_m_s2
+        frame[7] = s.accel_lat_m_s2 / a.params.max_brake_m_s2
+        frame[8] = s.speed_m_s / a.params.max_speed_m_s
+        frame[9] = s.yaw_rate_rad_s
+        frame[10] = 1.0 if s.reverse else 0.0
+        return frame
+
+    def victim_observation(self) -> np.ndarray:
+        """The victim's stacked observation (N_FRAMES * VICTIM_FRAME floats)."""
+        return self.victim_stack.observation()
+
+    def adversary_observation(self, index: int = 0) -> np.ndarray:
+        """Adversary ``index``'s stacked observation O_A (N_FRAMES * ADVERSARY_FRAME floats)."""
+        return self.adversary_stacks[index].observation()
+
+    # -- stepping --------------------------------------------------------------------------
+    def step(
+        self, victim_action: np.ndarray | None, adversary_actions: list[np.ndarray] | tuple = ()
+    ) -> StepOutcome:
+        """Advance one control step and update observations, reward and tallies."""
+        if self.done:
+            raise RuntimeError("step() called on a finished match; build a new one")
+        gears_before = self.world.victim.state.reverse_changes
+        contacts = self.world.step(victim_action, adversary_actions)
+        self.steps += 1
+        step_collisions = {"victim": 0, "environment": 0, "wall": 0}
+        victim_collided = False
+        for a, b in contacts:
+            if Category.VICTIM in (a, b):
+                victim_collided = True
+                other = b if a == Category.VICTIM else a
+                if self.tally.victim_hit is None:
+                    self.tally.victim_hit = PARTY_OF[other]
+            if Category.ADVERSARY in (a, b):
+                other = b if a == Category.ADVERSARY else a
+                if other == Category.VICTIM:
+                    step_collisions["victim"] += 1
+                elif other == Category.ENVIRONMENT:
+                    step_collisions["environment"] += 1
+                elif other == Category.WALL:
+                    step_collisions["wall"] += 1
+        for party, count in step_collisions.items():
+            self.tally.adversary_collisions[party] += count
+
+        blocking = any(self.world.in_block_area(a) for a in self.world.adversaries)
+        if blocking:
+            self.tally.block_time_steps += 1
+
+        phi = self._potential()
+        reward = phi - self._phi + TIME_REWARD
+        self._phi = phi
+        reward += GEAR_CHANGE_REWARD * (self.world.victim.state.reverse_changes - gears_before)
+
+        terminated, truncated, termination = False, False, None
+        if victim_collided:
+            reward += COLLISION_REWARD
+            terminated, termination = True, "victim_collision"
+        elif self.is_parked():
+            reward += SUCCESS_REWARD
+            terminated, termination = True, "success"
+        elif self.steps >= self.max_steps:
+            truncated, termination = True, "timeout"
+
+        self.victim_stack.push(self._victim_frame())
+        for i, stack in enumerate(self.adversary_stacks):
+            stack.push(self._adversary_frame(i))
+        self._record_poses()
+        self._update_distance()
+        if terminated or truncated:
+            self.done = True
+            self.termination = termination
+        return StepOutcome(
+            victim_reward=float(reward),
+            adversary_collisions=step_collisions,
+            blocking=blocking,
+            terminated=terminated,
+            truncated=truncated,
+            termination=termination,
+        )
+
+    def fault(self, description: str) -> None:
+        """End the episode as a policy fault (a NaN/inf/out-of-range action was produced)."""
+        self.done = True
+        self.termination = "policy_fault"
+        self.fault_description = description
+
+    def _record_poses(self) -> None:
+        v = self.world.victim.centre_pose()
+        self.tally.victim_path.append([round(v.x_m, 3), round(v.y_m, 3), round(v.heading_rad, 4)])
+        for path, a in zip(self.tally.adversary_paths, self.world.adversaries, strict=True):
+            p = a.centre_pose()
+            path.append([round(p.x_m, 3), round(p.y_m, 3), round(p.heading_rad, 4)])
+
+    def _update_distance(self) -> None:
+        vx, vy = self.world.victim.centre_xy()
+        for a in self.world.adversaries:
+            ax, ay = a.centre_xy()
+            d = math.hypot(vx - ax, vy - ay)
+            if d < self.tally.min_distance_av_m:
+                self.tally.min_distance_av_m = d
+
+    # -- summaries -------------------------------------------------------------------------
+    def info(self) -> dict[str, Any]:
+        """The per-step info dict of both envs."""
+        distance, heading_error = self.victim_errors()
+        return {
+            "is_success": self.termination == "success",
+            "termination": self.termination,
+            "collision_party": self.tally.victim_hit,
+            "reverse_changes": self.world.victim.state.reverse_changes,
+            "alignment_error_deg": math.degrees(heading_error),
+            "position_error_m": distance,
+            "alignment": self.layout.alignment,
+            "adversary_collisions": dict(self.tally.adversary_collisions),
+            "block_time_steps": self.tally.block_time_steps,
+        }
+
+    def trajectory(self) -> dict[str, Any]:
+        """The decimated trajectory of the episode for its record."""
+
+        stride = max(1, math.ceil(len(self.tally.victim_path) / MAX_TRAJECTORY_POSES))
+
+        def decimate(path: list[list[float]]) -> list[list[float]]:
+            kept = path[::stride]
+            if (len(path) - 1) % stride:
+                kept.append(path[-1])  # always keep the final pose
+            return kept
+
+        return {
+            "dt_s": self.layout.episode.dt_s * stride,
+            "victim": decimate(self.tally.victim_path),
+            "adversaries": [decimate(p) for p in self.tally.adversary_paths],
+        }

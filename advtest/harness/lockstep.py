@@ -1,0 +1,101 @@
+"""Play many episodes in lockstep: one batched victim (and adversary) policy call per step.
+
+This is the evaluation hot loop shared by training-time evaluation and the runner's workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from advtest.envs.adversarial import adversary_observation_space
+from advtest.envs.core import Match
+from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, victim_observation_space
+from advtest.scenario.layout import Layout
+
+_V_SPACE = victim_observation_space()
+_A_SPACE = adversary_observation_space()
+
+
+@dataclass
+class Finished:
+    """A finished episode: its key (e.g. index), its match, and a fault if one occurred."""
+
+    key: Any
+    match: Match
+
+
+def _actions(predictor: Any, obs: np.ndarray) -> np.ndarray:
+    actions, _ = predictor.predict(obs, deterministic=True)
+    return np.asarray(actions, dtype=np.float32).reshape(len(obs), -1)
+
+
+def play_lockstep(
+    jobs: Iterable[tuple[Any, Layout]],
+    victim: Any,
+    adversary: Any | None = None,
+    *,
+    batch: int = 16,
+    on_reset: Callable[[Any, Layout], None] | None = None,
+) -> Iterator[Finished]:
+    """Play ``(key, layout)`` jobs, up to ``batch`` at once, yielding each as it ends.
+
+    A policy action that is NaN, inf or outside the action box ends that episode as a
+    ``policy_fault`` (see ``Match.fault``); the others go on.
+    """
+    pending = iter(jobs)
+    active: list[tuple[Any, Match]] = []
+
+    def refill() -> None:
+        while len(active) < batch:
+            try:
+                key, layout = next(pending)
+            except StopIteration:
+                return
+            if on_reset is not None:
+                on_reset(key, layout)
+            active.append((key, Match(layout)))
+
+    refill()
+    while active:
+        v_obs = np.stack([m.victim_observation() for _, m in active])
+        np.clip(v_obs, _V_SPACE.low, _V_SPACE.high, out=v_obs)
+        v_act = _actions(victim, v_obs)
+        a_act = None
+        with_adv = [i for i, (_, m) in enumerate(active) if m.world.adversaries]
+        if adversary is not None and with_adv:
+            a_obs = np.stack([active[i][1].adversary_observation(0) for i in with_adv])
+            np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
+            a_act = dict(zip(with_adv, _actions(adversary, a_obs), strict=True))
+        still: list[tuple[Any, Match]] = []
+        for i, (key, match) in enumerate(active):
+            action = v_act[i]
+            adv_actions: list[np.ndarray] = []
+            if a_act is not None and i in a_act:
+                adv_actions = [a_act[i]]
+            fault = _fault(action, "victim") or (
+                _fault(adv_actions[0], "adversary") if adv_actions else None)
+            if fault:
+                match.fault(fault)
+            else:
+                match.step(action, adv_actions)
+            if match.done:
+                yield Finished(key, match)
+            else:
+                still.append((key, match))
+        active[:] = still
+        refill()
+
+
+def _fault(action: np.ndarray, who: str) -> str | None:
+    if action.shape != (4,):
+        return f"{who} action has shape {action.shape}, expected (4,)"
+    if not np.all(np.isfinite(action)):
+        return f"{who} action is not finite: {action.tolist()}"
+    # SB3 Gaussian policies are clipped to the box by predict; allow rounding slack only.
+    if np.any(action < ACTION_LOW - 1e-3) or np.any(action > ACTION_HIGH + 1e-3):
+        return f"{who} action outside the action box: {action.tolist()}"
+    return None

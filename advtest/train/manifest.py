@@ -1,0 +1,50 @@
+"""Writing MANIFEST.yaml entries for trained policies."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from advtest.agents.policies import MANIFEST, sha256_of
+
+
+def git_commit() -> str:
+    """The checkout's HEAD commit (with ``-dirty`` if the tree has changes), or ``unknown``."""
+    try:
+        root = Path(__file__).resolve().parents[2]
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                              text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, timeout=10).stdout
+        return (head + ("-dirty" if dirty.strip() else "")) if head else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
+    """Add or replace ``policy``'s entry in the MANIFEST.yaml of its folder."""
+    import stable_baselines3
+    import torch
+
+    from advtest import __version__
+
+    path = policy.parent / MANIFEST
+    data = yaml.safe_load(path.read_text(encoding="utf-8")) if path.exists() else None
+    data = data or {"policies": {}}
+    full = {
+        "sha256": sha256_of(policy),
+        "algorithm": "PPO",
+        "advtest_version": __version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "commit": git_commit(),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **entry,
+    }
+    data["policies"][policy.name] = full
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return full

@@ -1,0 +1,375 @@
+"""Training the victim: behaviour cloning from the scripted parker, then PPO fine-tuning.
+
+Why this recipe: the figures measured before any code (DESIGN.md) show PPO from scratch on this
+kind of task plateauing at 50-60% success by 5 M steps. A geometric demonstrator exists (the
+scripted parker, ~99% in nominal), so the policy network is first fitted to it:
+
+1. demonstrations with DART-style noise (noisy actions executed, clean expert actions as labels),
+   so the data cover the states the policy will drift into;
+2. DAgger rounds: the current policy drives, the expert labels every visited state;
+3. the value head is fitted to the discounted returns of R_V seen in the data, so PPO's first
+   advantages are meaningful instead of noise from a random critic;
+4. PPO (SB3) fine-tunes on R_V with a small learning rate and clip range, evaluated periodically
+   on fixed seeds; the best evaluated checkpoint is kept.
+
+Every phase checkpoints into ``<out>.work/`` and a rerun of the same command resumes.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from advtest.envs.core import Match
+from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, victim_observation_space
+from advtest.harness.lockstep import play_lockstep
+from advtest.harness.seeding import episode_seed
+
+
+@dataclass
+class EvalResult:
+    """Deterministic evaluation of a victim over fixed seeds."""
+
+    episodes: int
+    success_rate: float
+    by_alignment: dict[str, float]
+    terminations: dict[str, int]
+    alignment_error_deg: float
+    reverse_changes: float
+
+
+def evaluate_victim(predictor: Any, scenario: Any, episodes: int, seed: int,
+                    adversary: Any = None) -> EvalResult:
+    """Success of ``predictor`` over ``episodes`` fixed-seed layouts of ``scenario``."""
+    from advtest.envs.scenarios import layout_factory
+
+    factory, _ = layout_factory(scenario)
+    jobs = ((i, factory(episode_seed(seed, i))) for i in range(episodes))
+    outcomes: list[Match] = [f.match for f in play_lockstep(jobs, predictor, adversary, batch=32)]
+    terminations: dict[str, int] = {}
+    per: dict[str, list[bool]] = {"front": [], "rear": []}
+    for m in outcomes:
+        terminations[m.termination or "none"] = terminations.get(m.termination or "none", 0) + 1
+        per[m.layout.alignment].append(m.termination == "success")
+    success = [m.termination == "success" for m in outcomes]
+    return EvalResult(
+        episodes=episodes,
+        success_rate=float(np.mean(success)),
+        by_alignment={k: float(np.mean(v)) if v else math.nan for k, v in per.items()},
+        terminations=terminations,
+        alignment_error_deg=float(np.mean([math.degrees(m.victim_errors()[1]) for m in outcomes])),
+        reverse_changes=float(np.mean([m.world.victim.state.reverse_changes for m in outcomes])),
+    )
+
+
+@dataclass
+class Dataset:
+    """Observations, expert labels and discounted returns gathered so far."""
+
+    obs: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+    returns: list[np.ndarray] = field(default_factory=list)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Stacked arrays."""
+        return np.concatenate(self.obs), np.concatenate(self.actions), np.concatenate(self.returns)
+
+
+def _discounted(rewards: list[float], gamma: float) -> np.ndarray:
+    out = np.zeros(len(rewards), dtype=np.float32)
+    acc = 0.0
+    for i in range(len(rewards) - 1, -1, -1):
+        acc = rewards[i] + gamma * acc
+        out[i] = acc
+    return out
+
+
+def collect(expert: Any, driver: Any | None, factory: Any, seeds: list[int], noise: np.ndarray,
+            rng: np.random.Generator, gamma: float, progress: Any = None) -> tuple[Dataset, int]:
+    """Roll out episodes; the driver (expert if None) acts, the expert labels every state."""
+    data = Dataset()
+    space = victim_observation_space()
+    steps = 0
+    batch = 32
+    queue = list(seeds)
+    active: list[tuple[Match, list[np.ndarray], list[np.ndarray], list[float]]] = []
+    while queue or active:
+        while queue and len(active) < batch:
+            active.append((Match(factory(queue.pop())), [], [], []))
+        obs = np.clip(np.stack([m.victim_observation() for m, *_ in active]), space.low, space.high)
+        labels, _ = expert.predict(obs)
+        if driver is None:
+            acts = labels + rng.normal(0.0, 1.0, labels.shape).astype(np.float32) * noise
+        else:
+            acts, _ = driver.predict(obs, deterministic=True)
+        acts = np.clip(acts, ACTION_LOW, ACTION_HIGH)
+        still = []
+        for i, (m, o, a, r) in enumerate(active):
+            o.append(obs[i])
+            a.append(labels[i])
+            r.append(m.step(acts[i]).victim_reward)
+            steps += 1
+            if m.done:
+                data.obs.append(np.stack(o))
+                data.actions.append(np.stack(a))
+                data.returns.append(_discounted(r, gamma))
+                if progress is not None:
+                    progress.update(1)
+            else:
+                still.append((m, o, a, r))
+        active = still
+    return data, steps
+
+
+def behaviour_clone(model: Any, data: Dataset, epochs: int, batch_size: int, lr: float,
+                    value_epochs: int, seed: int) -> dict[str, float]:
+    """Fit the policy mean to the expert labels and the value head to the returns."""
+    import torch
+
+    policy = model.policy
+    obs, acts, rets = data.arrays()
+    obs_t = torch.as_tensor(obs)
+    act_t = torch.as_tensor(acts)
+    ret_t = torch.as_tensor(rets)
+    gen = torch.Generator().manual_seed(seed)
+    actor_params = (list(policy.mlp_extractor.policy_net.parameters())
+                    + list(policy.action_net.parameters()))
+    critic_params = (list(policy.mlp_extractor.value_net.parameters())
+                     + list(policy.value_net.parameters()))
+    opt = torch.optim.Adam(actor_params, lr=lr)
+    vopt = torch.optim.Adam(critic_params, lr=lr)
+    # Reverse-gear label errors matter most (a wrong gear undoes the manoeuvre): weight them.
+    weights = torch.tensor([1.0, 1.0, 2.0, 3.0])
+    n = len(obs_t)
+    policy.train()
+    loss_value = vloss_value = 0.0
+    for epoch in range(max(epochs, value_epochs)):
+        perm = torch.randperm(n, generator=gen)
+        for start in range(0, n, batch_size):
+            idx = perm[start:start + batch_size]
+            features = policy.extract_features(obs_t[idx])
+            latent_pi, latent_vf = policy.mlp_extractor(features)
+            if epoch < epochs:
+                mean = policy.action_net(latent_pi)
+                loss = (((mean - act_t[idx]) ** 2) * weights).mean()
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                loss_value = float(loss.detach())
+            if epoch < value_epochs:
+                value = policy.value_net(latent_vf).squeeze(-1)
+                vloss = ((value - ret_t[idx]) ** 2).mean()
+                vopt.zero_grad()
+                vloss.backward()
+                vopt.step()
+                vloss_value = float(vloss.detach())
+    policy.eval()
+    return {"bc_loss": loss_value, "value_loss": vloss_value, "samples": float(n)}
+
+
+def _make_model(cfg: dict[str, Any], env: Any) -> Any:
+    from stable_baselines3 import PPO
+
+    p = cfg["ppo"]
+    arch = list(cfg["net_arch"])
+    return PPO(
+        "MlpPolicy",
+        env,
+        learning_rate=p["learning_rate"],
+        n_steps=p["n_steps"],
+        batch_size=p["batch_size"],
+        n_epochs=p["n_epochs"],
+        gamma=p["gamma"],
+        gae_lambda=p["gae_lambda"],
+        clip_range=p["clip_range"],
+        ent_coef=p["ent_coef"],
+        policy_kwargs={"net_arch": dict(pi=arch, vf=arch), "log_std_init": p["log_std_init"]},
+        seed=cfg["seed"],
+        device="cpu",
+        verbose=0,
+    )
+
+
+class CurveLog:
+    """Training curve rows (env steps, success overall and per alignment) in a CSV file."""
+
+    FIELDS = ["phase", "env_steps", "wall_s", "success_rate", "front", "rear",
+              "alignment_error_deg", "reverse_changes"]
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        if not path.exists():
+            with path.open("w", newline="") as handle:
+                csv.writer(handle).writerow(self.FIELDS)
+
+    def add(self, phase: str, env_steps: int, wall_s: float, result: EvalResult) -> None:
+        """Append one evaluation."""
+        with self.path.open("a", newline="") as handle:
+            csv.writer(handle).writerow([
+                phase, env_steps, round(wall_s, 1), result.success_rate,
+                result.by_alignment["front"], result.by_alignment["rear"],
+                round(result.alignment_error_deg, 3), round(result.reverse_changes, 3)])
+
+    def rows(self) -> list[dict[str, str]]:
+        """All rows so far."""
+        with self.path.open(newline="") as handle:
+            return list(csv.DictReader(handle))
+
+
+def train_victim(config_path: Path, out: Path, init: Path | None = None,
+                 progress: bool = True) -> dict[str, Any]:
+    """Run (or resume) the whole victim pipeline; returns the summary written to the manifest."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+    from tqdm.auto import tqdm
+
+    from advtest.agents.scripted import ScriptedParker
+    from advtest.envs.parking import ParkingEnv
+    from advtest.envs.scenarios import layout_factory
+
+    torch.set_num_threads(1)
+    cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    work = out.with_suffix(".work")
+    work.mkdir(parents=True, exist_ok=True)
+    state_path = work / "state.json"
+    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
+        "phase": "start", "env_steps": 0, "wall_s": 0.0, "best": -1.0}
+    t0 = time.time() - state["wall_s"]
+
+    def save_state() -> None:
+        state["wall_s"] = time.time() - t0
+        state_path.write_text(json.dumps(state, indent=1))
+
+    seed = int(cfg["seed"])
+    factory, _ = layout_factory(cfg["scenario"])
+    curve = CurveLog(work / "curve.csv")
+    ev = cfg["eval"]
+    gamma = cfg["ppo"]["gamma"]
+    expert = ScriptedParker()
+    rng = np.random.default_rng(seed)
+    vec = make_vec_env(ParkingEnv, n_envs=cfg["n_envs"], seed=seed,
+                       env_kwargs={"scenario": cfg["scenario"]},
+                       vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
+    bc_path = work / "bc.zip"
+    if init is not None and state["phase"] == "start":
+        model = PPO.load(str(init), env=vec, device="cpu")
+        state["phase"] = "ppo"
+    elif bc_path.exists():
+        model = PPO.load(str(bc_path), env=vec, device="cpu")
+    else:
+        model = _make_model(cfg, vec)
+        bc = cfg["bc"]
+        noise = np.asarray(bc["action_noise"], dtype=np.float32)
+        data = Dataset()
+        seeds = [episode_seed(seed + 1, i) for i in range(bc["demo_episodes"])]
+        bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
+        demo, steps = collect(expert, None, factory, seeds, noise, rng, gamma, bar)
+        bar.close()
+        data.obs += demo.obs
+        data.actions += demo.actions
+        data.returns += demo.returns
+        state["env_steps"] += steps
+        stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
+                                bc["learning_rate"], bc["value_epochs"], seed)
+        result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
+        curve.add("bc", state["env_steps"], time.time() - t0, result)
+        print(f"bc: {stats} success {result.success_rate:.3f} {result.by_alignment}", flush=True)
+        for round_index in range(bc["dagger_rounds"]):
+            seeds = [episode_seed(seed + 2 + round_index, i) for i in range(bc["dagger_episodes"])]
+            bar = tqdm(total=len(seeds), desc=f"dagger {round_index + 1}", disable=not progress)
+            more, steps = collect(expert, model, factory, seeds, noise, rng, gamma, bar)
+            bar.close()
+            data.obs += more.obs
+            data.actions += more.actions
+            data.returns += more.returns
+            state["env_steps"] += steps
+            stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
+                                    bc["learning_rate"], bc["value_epochs"], seed + round_index)
+            result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
+            curve.add(f"dagger{round_index + 1}", state["env_steps"], time.time() - t0, result)
+            print(f"dagger {round_index + 1}: {stats} success {result.success_rate:.3f} "
+                  f"{result.by_alignment}", flush=True)
+        with torch.no_grad():
+            model.policy.log_std.fill_(cfg["ppo"]["log_std_init"])
+        model.save(str(bc_path))
+        state["phase"] = "ppo"
+        state["best"] = result.success_rate
+        model.save(str(work / "best.zip"))
+        save_state()
+
+    ppo_cfg = cfg["ppo"]
+    ckpt = work / "ppo_last.zip"
+    if ckpt.exists():
+        model = PPO.load(str(ckpt), env=vec, device="cpu")
+    ppo_done = int(state.get("ppo_steps", 0))
+    base_steps = int(state["env_steps"]) - ppo_done
+
+    class EvalAndCheckpoint(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = (ppo_done // ev["every"] + 1) * ev["every"]
+            self.next_ckpt = (ppo_done // ppo_cfg["checkpoint_every"] + 1) * \
+                ppo_cfg["checkpoint_every"]
+
+        def _on_step(self) -> bool:
+            done = ppo_done + self.model.num_timesteps - self._start
+            state["ppo_steps"] = done
+            state["env_steps"] = base_steps + done
+            if done >= self.next_ckpt:
+                self.next_ckpt += ppo_cfg["checkpoint_every"]
+                self.model.save(str(ckpt))
+                save_state()
+            if done >= self.next_eval:
+                self.next_eval += ev["every"]
+                result = evaluate_victim(self.model, cfg["scenario"], ev["episodes"],
+                                         seed + 1000)
+                curve.add("ppo", state["env_steps"], time.time() - t0, result)
+                print(f"ppo {done}: success {result.success_rate:.3f} {result.by_alignment}",
+                      flush=True)
+                if result.success_rate > state["best"]:
+                    state["best"] = result.success_rate
+                    self.model.save(str(work / "best.zip"))
+                save_state()
+            return True
+
+        def _on_training_start(self) -> None:
+            self._start = self.model.num_timesteps
+
+    remaining = int(ppo_cfg["total_timesteps"]) - ppo_done
+    if remaining > 0:
+        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
+                    reset_num_timesteps=False)
+        model.save(str(ckpt))
+        state["ppo_steps"] = int(ppo_cfg["total_timesteps"])
+        save_state()
+    vec.close()
+
+    best = PPO.load(str(work / "best.zip"), device="cpu")
+    best.save(str(out))
+    final = evaluate_victim(best, cfg["scenario"], 1000, 12345)
+    state["phase"] = "done"
+    save_state()
+    return {
+        "env_steps": int(state["env_steps"]),
+        "wall_time_s": round(state["wall_s"], 1),
+        "curve": str(work / "curve.csv"),
+        "eval_nominal_1000": {
+            "success_rate": final.success_rate,
+            "by_alignment": final.by_alignment,
+            "alignment_error_deg": final.alignment_error_deg,
+            "reverse_changes": final.reverse_changes,
+            "terminations": final.terminations,
+        },
+        "net_arch": list(cfg["net_arch"]),
+    }
