@@ -554,7 +554,8 @@ def load_run_dir(run_dir: Path) -> tuple[dict[str, Any], dict[str, list[EpisodeR
         elif top_records.is_file():
             raise ValueError(
                 f"{run_dir}: results.json has {len(conditions)} conditions but there is a single "
-                f"episodes.jsonl; expected one per condition at {run_dir}/<condition>/episodes.jsonl"
+                "episodes.jsonl; expected one per condition at "
+                f"{run_dir}/<condition>/episodes.jsonl"
             )
         else:
             raise FileNotFoundError(
