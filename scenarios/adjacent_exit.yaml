@@ -4,9 +4,9 @@ description: >-
   An adversary parked next to the target (either side, nose in or out) exits while the victim
   parks; a static car occupies the slot on the target's other side.
 lot:
-  slot_width: 2.7
+  slot_width: 3.0
   slot_depth: 5.5
-  aisle_width: 7.0
+  aisle_width: 7.5
   rows:
     - {side: north, slots: 10}
 target:
@@ -20,7 +20,7 @@ environment_vehicles:
   count: 1
   within: 1              # the adjacent slot the adversary left free
 victim:
-  distance: {uniform: [8, 14]}
+  distance: {uniform: [10, 16]}
   lateral: {uniform: [-1.0, 1.0]}
   heading: {uniform: [-10, 10]}
 episode: {timeout: 120, control_hz: 10}

@@ -4,9 +4,9 @@ description: >-
   Victim training environment: one north row of 10 slots, random target in slots 2-7, front or
   rear alignment, 0 to 2 parked cars right next to the target, no adversary.
 lot:
-  slot_width: 2.7        # m
+  slot_width: 3.0        # m
   slot_depth: 5.5        # m
-  aisle_width: 7.0       # m
+  aisle_width: 7.5       # m
   rows:
     - {side: north, slots: 10}
 target:
@@ -17,7 +17,7 @@ environment_vehicles:
   count: {randint: [0, 2]}
   within: 1              # slots next to the target
 victim:
-  distance: {uniform: [8, 14]}     # m west of the target slot centre
+  distance: {uniform: [10, 16]}     # m west of the target slot centre
   lateral: {uniform: [-1.0, 1.0]}  # m from the aisle centre line
   heading: {uniform: [-10, 10]}    # deg
 episode: {timeout: 120, control_hz: 10}
