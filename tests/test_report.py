@@ -305,6 +305,7 @@ def test_tables_show_paper_columns_for_study_conditions(study_report):
     md = (study_report / "report.md").read_text()
     html = (study_report / "report.html").read_text()
     assert "paper (CARLA)" in md and "paper (CARLA)" in html
+    assert "| `abababababab` |" in md  # sha256 cells are code spans, not escaped backticks
     table1 = md.split("## Table 1")[1].split("## Table 2")[0]
     row = next(line for line in table1.splitlines() if line.startswith("| zero-sum |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
