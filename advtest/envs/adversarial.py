@@ -50,8 +50,9 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Args:
         scenario: Scenario with at least one adversary; default the shipped ``adjacent_exit``.
-        victim: Any object with ``predict(obs, deterministic=...)``; default the shipped victim
-            (``policies/victim.zip``) when present, else the scripted parker.
+        victim: Any object with ``predict(obs, deterministic=...)``, or a policy kind/path for
+            ``load_policy``; default the shipped victim (``policies/victim.zip``) when present,
+            else the scripted parker.
         reward_mode: ``zero_sum`` or ``safe``.
     """
 
@@ -66,7 +67,13 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self._factory, self.scenario_name = layout_factory(scenario)
-        self.victim = victim if victim is not None else default_victim()
+        if victim is None:
+            victim = default_victim()
+        elif isinstance(victim, str):
+            from advtest.agents.policies import load_policy
+
+            victim = load_policy(victim, victim_observation_space(), action_space()).predictor
+        self.victim = victim
         self.reward_mode = reward_mode
         self.observation_space = adversary_observation_space()
         self.action_space = action_space()

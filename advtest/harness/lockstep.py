@@ -67,9 +67,13 @@ def play_lockstep(
         a_act = None
         with_adv = [i for i, (_, m) in enumerate(active) if m.world.adversaries]
         if adversary is not None and with_adv:
-            a_obs = np.stack([active[i][1].adversary_observation(0) for i in with_adv])
-            np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
-            a_act = dict(zip(with_adv, _actions(adversary, a_obs), strict=True))
+            if hasattr(adversary, "predict_for"):  # per-episode random streams
+                rows = adversary.predict_for([active[i][0] for i in with_adv])
+            else:
+                a_obs = np.stack([active[i][1].adversary_observation(0) for i in with_adv])
+                np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
+                rows = _actions(adversary, a_obs)
+            a_act = dict(zip(with_adv, rows, strict=True))
         still: list[tuple[Any, Match]] = []
         for i, (key, match) in enumerate(active):
             action = v_act[i]

@@ -27,3 +27,39 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...), nominal success "
           f"{summary['eval_nominal_1000']['success_rate']:.3f} over 1000 episodes")
     return 0
+
+
+def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path | None,
+                            victim: str, scenario: str, progress: bool = True) -> int:
+    """Train (or resume) an adversary, save it to ``out`` and write its manifest entry."""
+    from advtest.envs import ADVERSARIAL_ID
+    from advtest.train.adversary import train_adversary
+    from advtest.train.manifest import write_manifest_entry
+
+    summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
+                              progress=progress)
+    command = f"advtest train adversary --reward {reward} --config {config} --out {out}"
+    if init is not None:
+        command += f" --init {init}"
+    entry = write_manifest_entry(out, {
+        "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
+        "command": command, "victim": victim, "scenario": scenario, **summary})
+    print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
+    return 0
+
+
+def harden_victim_command(init: Path | None, against: str, out: Path,
+                          progress: bool = True) -> int:
+    """Fine-tune a victim against a mix of adversaries and the nominal scenario."""
+    from advtest.train.hardening import harden_victim
+    from advtest.train.manifest import write_manifest_entry
+
+    init = init or Path("policies/victim.zip")
+    summary = harden_victim(init, [k.strip() for k in against.split(",") if k.strip()], out,
+                            progress=progress)
+    entry = write_manifest_entry(out, {
+        "role": "victim", "env_id": "advtest/Parking-v0",
+        "command": f"advtest train victim --init {init} --against {against} --out {out}",
+        **summary})
+    print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
+    return 0

@@ -1,0 +1,223 @@
+"""The ``advtest`` command line.
+
+Exit codes: 0 success; 1 invalid input (a one-line located message, no traceback); 2 usage
+errors (argparse). Heavy modules (torch, SB3) are imported inside the commands that need them,
+so ``advtest validate`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _workers_default() -> int:
+    from advtest.harness.runner import default_workers
+
+    return default_workers()
+
+
+def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> None:
+    p.add_argument("--victim", default="victim",
+                   help="victim: shipped kind (victim, hardened), scripted, or a .zip "
+                        "(default: policies/victim.zip)")
+    p.add_argument("--episodes", type=_positive, default=episodes,
+                   help=f"episodes per condition (default {episodes})")
+    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
+    p.add_argument("--workers", type=_positive, default=None,
+                   help="worker processes (default: the core count)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes or a Ray cluster (default local)")
+    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    p.add_argument("--out", type=Path, default=Path(out), help=f"output folder (default {out})")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for docs and tests)."""
+    parser = argparse.ArgumentParser(
+        prog="advtest",
+        description="Scenario-based adversarial safety testing of automated-parking policies.")
+    from advtest import __version__
+
+    parser.add_argument("--version", action="version", version=f"advtest {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("validate", help="validate scenario YAML files or folders")
+    p.add_argument("paths", nargs="+", help="scenario files or folders")
+
+    p = sub.add_parser("show", help="draw a sampled layout of a scenario (.svg or .png)")
+    p.add_argument("scenario", help="scenario file or shipped stem (nominal, adjacent_exit)")
+    p.add_argument("--seed", type=_non_negative, default=0)
+    p.add_argument("--out", type=Path, required=True, help="output .svg or .png")
+
+    p = sub.add_parser("run", help="run a victim against a scenario's adversaries")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--adversary", default="none",
+                   help="none, random, zero-sum, safe (shipped) or a .zip (default none)")
+    p.add_argument("--episode", type=_non_negative, default=None,
+                   help="replay only this episode index of the run (with the run's --seed)")
+    _add_run_options(p, episodes=100, out="runs/latest")
+
+    p = sub.add_parser("study", help="the paper's experiment on the shipped defaults")
+    _add_run_options(p, episodes=1000, out="reports/study")
+    p.add_argument("--notes", type=Path, default=None,
+                   help="markdown discussion to include in the report")
+
+    p = sub.add_parser("report", help="rebuild reports from run or study folders' records")
+    p.add_argument("dirs", nargs="+", type=Path)
+    p.add_argument("--baseline", type=Path, default=None, help="folder to compare against")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: first dir)")
+
+    p = sub.add_parser("train", help="train a victim or an adversary")
+    tsub = p.add_subparsers(dest="role", required=True, metavar="ROLE")
+    tv = tsub.add_parser("victim", help="train the victim (BC warm start + PPO)")
+    tv.add_argument("--config", type=Path, default=Path("configs/victim.yaml"))
+    tv.add_argument("--out", type=Path, default=Path("policies/victim.zip"))
+    tv.add_argument("--init", type=Path, default=None, help="start from this victim zip")
+    tv.add_argument("--against", default=None,
+                    help="hardening: comma list of adversary kinds to fine-tune against "
+                         "(e.g. safe,zero-sum,none)")
+    tv.add_argument("--no-progress", action="store_true")
+    ta = tsub.add_parser("adversary", help="train an adversary with PPO")
+    ta.add_argument("--reward", choices=("zero-sum", "safe"), required=True)
+    ta.add_argument("--config", type=Path, default=None,
+                    help="hyper-parameters (default configs/adversary_<reward>.yaml)")
+    ta.add_argument("--init", type=Path, default=None, help="start from this adversary zip")
+    ta.add_argument("--victim", default="victim", help="frozen victim (default shipped)")
+    ta.add_argument("--scenario", default="adjacent_exit")
+    ta.add_argument("--out", type=Path, required=True)
+    ta.add_argument("--no-progress", action="store_true")
+
+    p = sub.add_parser("bench", help="benchmarks against highway-env parking-v0")
+    p.add_argument("--quick", action="store_true")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``advtest`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        print("advtest: interrupted; records written so far are complete (use --resume)",
+              file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
+        from advtest.agents.policies import PolicyError
+        from advtest.harness.runner import RunError
+        from advtest.scenario.errors import ScenarioError
+
+        if isinstance(exc, ScenarioError | PolicyError | RunError | FileNotFoundError
+                      | ValueError):
+            print(f"advtest: {exc}" if not isinstance(exc, ScenarioError) else str(exc),
+                  file=sys.stderr)
+            return 1
+        raise
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "validate":
+        from advtest.scenario.commands import validate_command
+
+        return validate_command(list(args.paths))
+    if args.command == "show":
+        from advtest.paths import resolve_scenario
+        from advtest.report.figures import show_figure
+        from advtest.scenario.loader import load_scenario
+        from advtest.scenario.sampling import sample_layout
+
+        if args.out.suffix.lower() not in (".svg", ".png"):
+            print(f"advtest: --out must end in .svg or .png, got {args.out}", file=sys.stderr)
+            return 1
+        layout = sample_layout(load_scenario(resolve_scenario(args.scenario)), args.seed)
+        show_figure(layout, args.out)
+        print(f"wrote {args.out}")
+        return 0
+    if args.command == "run":
+        from advtest.harness.study import run_command
+
+        results = run_command(
+            args.scenario, victim=args.victim, adversary=args.adversary, episodes=args.episodes,
+            seed=args.seed, workers=args.workers or _workers_default(), backend=args.backend,
+            out=args.out, resume=args.resume, address=args.address, episode=args.episode,
+            progress=not args.no_progress)
+        if args.episode is None:
+            _print_summary(results, args.out)
+        return 0
+    if args.command == "study":
+        from advtest.harness.study import study_command
+
+        results = study_command(
+            victim=args.victim, episodes=args.episodes, seed=args.seed,
+            workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
+            resume=args.resume, address=args.address, progress=not args.no_progress,
+            notes=args.notes)
+        if results is None:
+            return 1
+        _print_summary(results, args.out)
+        return 0
+    if args.command == "report":
+        from advtest.report.build import rebuild_reports
+
+        from advtest.harness.study import command_line
+
+        out = args.out or args.dirs[0]
+        path = rebuild_reports(list(args.dirs), out, args.baseline, command=command_line())
+        print(f"wrote {path} and {path.with_suffix('.md')}")
+        return 0
+    if args.command == "train":
+        if args.role == "victim":
+            if args.against:
+                from advtest.train.commands import harden_victim_command
+
+                return harden_victim_command(args.init, args.against, args.out,
+                                             progress=not args.no_progress)
+            from advtest.train.commands import train_victim_command
+
+            return train_victim_command(args.config, args.out, init=args.init,
+                                        progress=not args.no_progress)
+        from advtest.train.commands import train_adversary_command
+
+        config = args.config or Path(f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
+        return train_adversary_command(args.reward, config, args.out, init=args.init,
+                                       victim=args.victim, scenario=args.scenario,
+                                       progress=not args.no_progress)
+    if args.command == "bench":
+        from advtest.bench import main as bench_main
+
+        return bench_main(["--quick"] if args.quick else [])
+    raise AssertionError(args.command)
+
+
+def _print_summary(results: dict, out: Path) -> None:
+    for name, condition in results["conditions"].items():
+        m = condition["metrics"]
+        lo, hi = m["success_rate_ci95"]
+        print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
+              f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
+              f"CR_V {m['victim_collision_rate']:.1%}  T_block {m['block_time_steps']:.2f}  "
+              f"({condition['episodes']} episodes)")
+    print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,149 @@
+"""Training adversaries: PPO in ``advtest/AdversarialParking-v0`` against a frozen victim.
+
+The safe adversary follows the paper: ``--init`` the zero-sum adversary's weights and continue
+with R_r + R_s added (``--reward safe``). Without ``--init`` the same command trains from
+scratch (the ablation). Periodic evaluation plays the victim against the current adversary on
+fixed seeds (victim success, CR_V, T_block); checkpoints every ``checkpoint_every`` steps and a
+rerun of the same command resumes from the last one.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from advtest.harness.lockstep import play_lockstep
+from advtest.harness.seeding import episode_seed
+
+
+def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
+                  seed: int) -> dict[str, float]:
+    """Victim success and adversary behaviour over fixed seeds."""
+    from advtest.envs.scenarios import layout_factory
+
+    factory, _ = layout_factory(scenario)
+    jobs = ((i, factory(episode_seed(seed, i))) for i in range(episodes))
+    matches = [f.match for f in play_lockstep(jobs, victim, adversary, batch=32)]
+    return {
+        "victim_success": float(np.mean([m.termination == "success" for m in matches])),
+        "victim_collision_rate": float(np.mean(
+            [m.tally.adversary_collisions["victim"] > 0 or m.tally.victim_hit == "adversary"
+             for m in matches])),
+        "collisions_all": float(np.mean([sum(m.tally.adversary_collisions.values())
+                                         for m in matches])),
+        "collisions_env": float(np.mean([m.tally.adversary_collisions["environment"]
+                                         + m.tally.adversary_collisions["wall"]
+                                         for m in matches])),
+        "block_time_steps": float(np.mean([m.tally.block_time_steps for m in matches])),
+        "timeout_rate": float(np.mean([m.termination == "timeout" for m in matches])),
+    }
+
+
+def _reward_mode(reward: str) -> str:
+    if reward not in ("zero-sum", "safe"):
+        raise ValueError(f"reward must be zero-sum or safe, got {reward!r}")
+    return reward.replace("-", "_")
+
+
+def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | None,
+                    victim: str, scenario: str, progress: bool = True) -> dict[str, Any]:
+    """Train (or resume) one adversary; returns the summary for its manifest entry."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from advtest.agents.policies import load_policy
+    from advtest.envs.adversarial import AdversarialParkingEnv
+    from advtest.envs.parking import action_space, victim_observation_space
+
+    torch.set_num_threads(1)
+    cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    mode = _reward_mode(reward)
+    p = cfg["ppo"]
+    ev = cfg["eval"]
+    seed = int(cfg["seed"])
+    work = out.with_suffix(".work")
+    work.mkdir(parents=True, exist_ok=True)
+    state_path = work / "state.json"
+    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
+        "steps": 0, "wall_s": 0.0}
+    t0 = time.time() - state["wall_s"]
+    curve_path = work / "curve.csv"
+    if not curve_path.exists():
+        curve_path.write_text("env_steps,wall_s,victim_success,victim_collision_rate,"
+                              "collisions_all,collisions_env,block_time_steps,timeout_rate\n")
+
+    def save_state() -> None:
+        state["wall_s"] = time.time() - t0
+        state_path.write_text(json.dumps(state, indent=1))
+
+    vec = make_vec_env(AdversarialParkingEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
+                       env_kwargs={"scenario": scenario, "victim": victim, "reward_mode": mode},
+                       vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
+    ckpt = work / "last.zip"
+    arch = list(cfg["net_arch"])
+    hyper = dict(learning_rate=p["learning_rate"], n_steps=p["n_steps"],
+                 batch_size=p["batch_size"], n_epochs=p["n_epochs"], gamma=p["gamma"],
+                 gae_lambda=p["gae_lambda"], clip_range=p["clip_range"], ent_coef=p["ent_coef"])
+    if ckpt.exists():
+        model = PPO.load(str(ckpt), env=vec, device="cpu")
+    elif init is not None:
+        # Continue from the given weights (the paper's safe adversary), with this config's
+        # hyper-parameters.
+        model = PPO.load(str(init), env=vec, device="cpu", custom_objects=hyper)
+    else:
+        model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
+                                                     "log_std_init": p["log_std_init"]},
+                    seed=seed, device="cpu", verbose=0, **hyper)
+    frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
+    done0 = int(state["steps"])
+
+    class EvalAndCheckpoint(BaseCallback):
+        def _on_training_start(self) -> None:
+            self._start = self.model.num_timesteps
+            self.next_eval = (done0 // ev["every"] + 1) * ev["every"]
+            self.next_ckpt = (done0 // p["checkpoint_every"] + 1) * p["checkpoint_every"]
+
+        def _on_step(self) -> bool:
+            done = done0 + self.model.num_timesteps - self._start
+            state["steps"] = done
+            if done >= self.next_ckpt:
+                self.next_ckpt += p["checkpoint_every"]
+                self.model.save(str(ckpt))
+                save_state()
+            if done >= self.next_eval:
+                self.next_eval += ev["every"]
+                result = evaluate_pair(frozen_victim, self.model, scenario, ev["episodes"],
+                                       seed + 1000)
+                with curve_path.open("a", newline="") as handle:
+                    csv.writer(handle).writerow([done, round(time.time() - t0, 1),
+                                                 *[round(v, 4) for v in result.values()]])
+                print(f"{reward} {done}: {result}", flush=True)
+            return True
+
+    remaining = int(p["total_timesteps"]) - done0
+    if remaining > 0:
+        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
+                    reset_num_timesteps=False)
+        state["steps"] = int(p["total_timesteps"])
+        model.save(str(ckpt))
+        save_state()
+    vec.close()
+    model.save(str(out))
+    final = evaluate_pair(frozen_victim, model, scenario, 500, 4242)
+    return {
+        "env_steps": int(state["steps"]) + (0 if init is None else 0),
+        "init": str(init) if init else None,
+        "wall_time_s": round(state["wall_s"], 1),
+        "curve": str(curve_path),
+        "net_arch": arch,
+        "eval_500": final,
+    }
