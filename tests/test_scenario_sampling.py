@@ -221,6 +221,9 @@ PINNED_SPEC = {
     "target": {"index": {"randint": [2, 7]}, "alignment": {"choice": ["front", "rear"]}},
     "adversaries": [{"slot_offset": {"choice": [-1, 1]}, "facing": {"choice": ["in", "out"]}}],
     "environment_vehicles": {"count": 1, "within": 1},
+    # Explicit, so that changing the package defaults does not move the pin.
+    "lot": {"slot_width": 2.7, "aisle_width": 7.0},
+    "victim": {"distance": {"uniform": [8.0, 14.0]}},
 }
 
 

@@ -92,9 +92,9 @@ class Row(_Model):
 class LotSpec(_Model):
     """The lot: an aisle along x with one or two rows of slots, walls around it."""
 
-    slot_width: FloatParam = Field(default=2.7, description="Slot width along the aisle, metres.")
+    slot_width: FloatParam = Field(default=3.0, description="Slot width along the aisle, metres.")
     slot_depth: FloatParam = Field(default=5.5, description="Slot depth across the aisle, metres.")
-    aisle_width: FloatParam = Field(default=7.0, description="Aisle width, metres.")
+    aisle_width: FloatParam = Field(default=7.5, description="Aisle width, metres.")
     rows: tuple[Row, ...] = Field(
         default=(Row(side="north", slots=10),),
         description="One or two rows with distinct sides.",
@@ -188,7 +188,7 @@ class VictimSpec(_Model):
     """Where the victim (V) starts: in the aisle, west of the target."""
 
     distance: FloatParam = Field(
-        default=Uniform(uniform=(8.0, 14.0)),
+        default=Uniform(uniform=(10.0, 16.0)),
         description="Metres along the aisle from the target slot centre back to -x.",
     )
     lateral: FloatParam = Field(
