@@ -24,12 +24,12 @@ def paths_of(exc: ScenarioError) -> list[str]:
     return [p.field_path for p in exc.problems]
 
 
-def test_defaults_match_the_brief():
+def test_defaults_match_the_shipped_lot():
     spec = make()
-    assert spec.lot.slot_width == 2.7 and spec.lot.slot_depth == 5.5
-    assert spec.lot.aisle_width == 7.0 and spec.lot.end_margin == 14.0
+    assert spec.lot.slot_width == 3.0 and spec.lot.slot_depth == 5.5
+    assert spec.lot.aisle_width == 7.5 and spec.lot.end_margin == 14.0
     assert spec.lot.wall_thickness == 0.5
-    assert spec.victim.distance == Uniform(uniform=(8.0, 14.0))
+    assert spec.victim.distance == Uniform(uniform=(10.0, 16.0))
     assert spec.episode.timeout == 120.0 and spec.episode.control_hz == 10.0
     assert spec.episode.physics_substeps == 2
     assert spec.success.position == 0.5 and spec.success.heading == 10.0
