@@ -131,8 +131,8 @@ def missing_policies(victim: str) -> list[Missing]:
     from advtest.agents.policies import shipped_policy_path
 
     missing = []
-    if not victim.endswith(".zip"):
-        path = shipped_policy_path(victim)
+    if victim not in ("scripted", "random"):
+        path = Path(victim) if victim.endswith(".zip") else shipped_policy_path(victim)
         if not path.exists():
             missing.append(Missing("all", victim, path))
     for name, (_, adversary) in STUDY_CONDITIONS.items():
@@ -144,8 +144,8 @@ def missing_policies(victim: str) -> list[Missing]:
 
 
 def study_command(*, victim: str, episodes: int, seed: int, workers: int, backend: str,
-                  out: Path, resume: bool, address: str | None,
-                  progress: bool = True) -> dict[str, Any] | None:
+                  out: Path, resume: bool, address: str | None, progress: bool = True,
+                  notes: Path | None = None) -> dict[str, Any] | None:
     """``advtest study``: the paper's four conditions on the shipped defaults."""
     from advtest.paths import shipped_scenario
     from advtest.report.build import write_reports
@@ -173,18 +173,20 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
                           address=address, progress=progress, label=name)
         conditions[name] = condition_entry(outcome)
         records[name] = outcome.records
-    notes = None
+    notes_text = None
     if skipped:
-        notes = "Conditions not run because their shipped policy is missing: " + ", ".join(
+        notes_text = "Conditions not run because their shipped policy is missing: " + ", ".join(
             f"`{m.condition}` ({m.path.name})" for m in skipped.values()) + "."
-    notes_file = out / "NOTES.md"
-    if notes_file.exists():
-        notes = (notes + "\n\n" if notes else "") + notes_file.read_text(encoding="utf-8")
+    if notes is not None:
+        text = Path(notes).read_text(encoding="utf-8")
+        combined = (notes_text + "\n\n" if notes_text else "") + text
+    else:
+        combined = notes_text
     total = sum(c["wall_time_s"] for c in conditions.values())
     results = write_results(
         out, conditions,
         provenance(command_line(), {"backend": backend, "workers": workers,
                                     "wall_time_s": round(total, 1)}),
-        notes)
+        combined)
     write_reports(out, results, records)
     return results

@@ -1,0 +1,443 @@
+"""Throughput benchmarks: advtest's envs against highway-env's ``parking-v0``, lockstep, PPO.
+
+Figures (all single-process unless said, ``torch.set_num_threads(1)``):
+
+- ``highway``: highway-env ``parking-v0``, random actions, rendering off, steps/s (reference);
+- ``parking``: ``advtest/Parking-v0``, random actions, steps/s and ratio to ``highway`` (>= 50x);
+- ``adversarial``: ``advtest/AdversarialParking-v0``, random adversary actions, a frozen SB3 PPO
+  victim's inference inside every step; steps/s and ratio to ``highway`` (>= 20x);
+- ``lockstep_b16`` / ``lockstep_b1``: ``advtest.harness.lockstep.play_lockstep`` with a PPO
+  victim and a PPO adversary, batch 16 and batch 1, simulated steps per wall second; the ratio of
+  batch 16 to batch 1;
+- ``ppo_train``: SB3 PPO (the victim config's hyper-parameters) on ``Parking-v0`` with 4
+  ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``.
+
+Timings on a shared machine are noisy, so the candidates of a ratio are measured inside one run
+and interleaved: every round runs each candidate for a short chunk (order reversed on alternate
+rounds), a rate is taken per chunk, and the reported rate and ratio are medians over rounds.
+
+Run ``python benchmarks/run.py [--quick] [--json out.json]``; see ``benchmarks/README.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Ratio targets of the figures that have one.
+TARGETS = {"parking": 50.0, "adversarial": 20.0}
+#: Scenario with an adversary, for the adversarial env and the lockstep loop.
+ADVERSARY_SCENARIO = "adjacent_exit"
+#: Scenario for the victim env and PPO training.
+VICTIM_SCENARIO = "nominal"
+
+
+@dataclass
+class Figure:
+    """One row of the table."""
+
+    name: str
+    rate: float | None  # steps per wall second (median over rounds); None when skipped
+    unit: str
+    ratio: float | None = None  # median per-round ratio to ``ratio_to``
+    ratio_to: str | None = None
+    target: float | None = None
+    spread: tuple[float, float] | None = None  # min, max of the per-round rates
+    note: str = ""
+
+
+# -- interleaved timing -----------------------------------------------------------------------
+class Runner:
+    """Something that runs for about ``chunk_s`` seconds and says how many steps it made."""
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Run for about ``chunk_s`` wall seconds; ``(steps, elapsed seconds)``."""
+        raise NotImplementedError
+
+
+class EnvRunner(Runner):
+    """Steps a gymnasium env with random actions, resetting at episode ends (counted in time).
+
+    Actions are drawn uniformly in the action box 4096 at a time with numpy, outside the timed
+    step loop's per-step cost: ``Box.sample`` alone costs about as much as a quarter of an
+    advtest step and would dilute the ratios.
+    """
+
+    def __init__(self, env: Any, seed: int = 0, block: int = 4096) -> None:
+        self.env = env
+        space = env.action_space
+        rng = np.random.default_rng(seed)
+        self._actions = rng.uniform(space.low, space.high,
+                                    size=(block, *space.shape)).astype(space.dtype)
+        self._next = 0
+        env.reset(seed=seed)
+        self.episodes = 0
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Step for about ``chunk_s`` seconds."""
+        env, actions, block = self.env, self._actions, len(self._actions)
+        i = self._next
+        clock = time.perf_counter
+        steps, start = 0, clock()
+        deadline = start + chunk_s
+        while True:
+            _, _, terminated, truncated, _ = env.step(actions[i])
+            i = (i + 1) % block
+            steps += 1
+            if terminated or truncated:
+                env.reset()
+                self.episodes += 1
+            if clock() >= deadline:
+                self._next = i
+                return steps, clock() - start
+
+
+class _Deadline(Exception):
+    """Raised inside the policy call to end a timed chunk of ``play_lockstep``."""
+
+
+class _CountingPredictor:
+    """Wraps a ``predict``-er: counts the observations it acts on, stops at a deadline."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.count = 0
+        self.deadline = float("inf")
+
+    def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if time.perf_counter() >= self.deadline:
+            raise _Deadline
+        self.count += len(obs)
+        return self.inner.predict(obs, deterministic=deterministic)
+
+
+class LockstepRunner(Runner):
+    """``play_lockstep`` over cycled pre-sampled layouts; simulated steps per wall second.
+
+    Each chunk starts a fresh ``play_lockstep`` (``batch`` new matches, ~0.3 ms each) and ends
+    at the first victim policy call after ``chunk_s``: the generator itself only yields when an
+    episode ends, which with an untrained victim is at the 1200-step timeout. Steps are counted
+    as the observations the victim policy acted on.
+    """
+
+    def __init__(self, layouts: Sequence[Any], victim: Any, adversary: Any, batch: int) -> None:
+        self.layouts = layouts
+        self.victim = _CountingPredictor(victim)
+        self.adversary = adversary
+        self.batch = batch
+        self._offset = 0
+        self.episodes = 0
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Play for about ``chunk_s`` seconds."""
+        from advtest.harness.lockstep import play_lockstep
+
+        n = len(self.layouts)
+        jobs = ((k, self.layouts[k % n]) for k in itertools.count(self._offset))
+        clock = time.perf_counter
+        before, start = self.victim.count, clock()
+        self.victim.deadline = start + chunk_s
+        try:
+            for _ in play_lockstep(jobs, self.victim, self.adversary, batch=self.batch):
+                self.episodes += 1
+        except _Deadline:
+            pass
+        elapsed = clock() - start
+        self.victim.deadline = float("inf")
+        self._offset += self.batch + self.episodes  # next chunk starts on other layouts
+        return self.victim.count - before, elapsed
+
+
+def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
+               warmup_s: float = 0.2) -> dict[str, list[float]]:
+    """Per-round rates (steps/s) of each runner, run in alternating order after a warm-up."""
+    for runner in runners.values():
+        runner.run(warmup_s)
+    rates: dict[str, list[float]] = {name: [] for name in runners}
+    names = list(runners)
+    for r in range(rounds):
+        for name in names if r % 2 == 0 else reversed(names):
+            steps, elapsed = runners[name].run(chunk_s)
+            rates[name].append(steps / elapsed)
+    return rates
+
+
+def _median_ratio(num: list[float], den: list[float]) -> float:
+    return statistics.median(a / b for a, b in zip(num, den, strict=True))
+
+
+def _figure(name: str, rates: list[float], unit: str = "steps/s", **kw: Any) -> Figure:
+    return Figure(name, statistics.median(rates), unit, spread=(min(rates), max(rates)), **kw)
+
+
+# -- policies ----------------------------------------------------------------------------------
+def stand_in_ppo(observation_space: Any, action_space: Any, seed: int = 0) -> Any:
+    """An SB3 PPO MlpPolicy, net_arch [256, 256], random init: the shipped policies' shape."""
+    from stable_baselines3 import PPO
+
+    from advtest.train.common import dummy_env
+
+    return PPO("MlpPolicy", dummy_env(observation_space, action_space), seed=seed, device="cpu",
+               policy_kwargs={"net_arch": dict(pi=[256, 256], vf=[256, 256]),
+                              "log_std_init": -1.0})
+
+
+def policy_or_stand_in(kinds: Sequence[str], observation_space: Any, action_space: Any,
+                       seed: int = 0) -> tuple[Any, str]:
+    """The first shipped policy of ``kinds`` that loads, else a random-init PPO; and a label."""
+    from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
+
+    problems = []
+    for kind in kinds:
+        if not shipped_policy_path(kind).exists():
+            continue
+        try:
+            loaded = load_policy(kind, observation_space, action_space)
+            return loaded.predictor, f"shipped {kind}"
+        except PolicyError as exc:
+            problems.append(str(exc))
+    label = "random-init PPO [256,256] stand-in"
+    if problems:
+        label += f" ({'; '.join(problems)})"
+    return stand_in_ppo(observation_space, action_space, seed), label
+
+
+# -- figures -----------------------------------------------------------------------------------
+def _highway_env() -> tuple[Any | None, str]:
+    try:
+        import gymnasium as gym
+        import highway_env  # noqa: F401 - registers parking-v0
+    except ImportError as exc:
+        return None, f"highway-env missing ({exc}); pip install highway-env"
+    return gym.make("parking-v0"), f"highway-env {_version('highway-env')}, render off"
+
+
+def _version(dist: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(dist)
+    except PackageNotFoundError:
+        return "?"
+
+
+def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
+    """Figures (a), (b), (c): the three envs interleaved in one loop."""
+    import gymnasium as gym
+
+    from advtest.envs import ADVERSARIAL_ID, PARKING_ID
+    from advtest.envs.parking import action_space, victim_observation_space
+
+    victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
+                                              action_space())
+    runners: dict[str, Runner] = {
+        "parking": EnvRunner(gym.make(PARKING_ID, scenario=VICTIM_SCENARIO)),
+        "adversarial": EnvRunner(gym.make(ADVERSARIAL_ID, scenario=ADVERSARY_SCENARIO,
+                                          victim=victim)),
+    }
+    highway, highway_note = _highway_env()
+    if highway is not None:
+        runners["highway"] = EnvRunner(highway)
+    rates = interleave(runners, rounds, chunk_s)
+    figures = []
+    if highway is None:
+        figures.append(Figure("highway", None, "steps/s", note=highway_note))
+    else:
+        figures.append(_figure("highway", rates["highway"], note=highway_note))
+    for name, note in (("parking", f"scenario {VICTIM_SCENARIO}, gym.make wrappers"),
+                       ("adversarial", f"scenario {ADVERSARY_SCENARIO}, victim: "
+                                       f"{victim_label}")):
+        extra: dict[str, Any] = {"target": TARGETS[name], "note": note}
+        if highway is not None:
+            extra.update(ratio=_median_ratio(rates[name], rates["highway"]), ratio_to="highway")
+        figures.append(_figure(name, rates[name], **extra))
+    for runner in runners.values():
+        runner.env.close()  # type: ignore[attr-defined]
+    return figures
+
+
+def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Figure]:
+    """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved."""
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.envs.parking import action_space, victim_observation_space
+    from advtest.envs.scenarios import layout_factory
+
+    victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
+                                              action_space(), seed=0)
+    adversary, adversary_label = policy_or_stand_in(
+        ["zero-sum", "safe"], adversary_observation_space(), action_space(), seed=1)
+    factory, _ = layout_factory(ADVERSARY_SCENARIO)
+    layouts = [factory(seed) for seed in range(n_layouts)]  # sampling is not timed
+    runners: dict[str, Runner] = {
+        "lockstep_b16": LockstepRunner(layouts, victim, adversary, batch=16),
+        "lockstep_b1": LockstepRunner(layouts, victim, adversary, batch=1),
+    }
+    rates = interleave(runners, rounds, chunk_s)
+    note = (f"scenario {ADVERSARY_SCENARIO}, victim: {victim_label}, "
+            f"adversary: {adversary_label}")
+    return [
+        _figure("lockstep_b16", rates["lockstep_b16"], "sim steps/s",
+                ratio=_median_ratio(rates["lockstep_b16"], rates["lockstep_b1"]),
+                ratio_to="lockstep_b1", note=note),
+        _figure("lockstep_b1", rates["lockstep_b1"], "sim steps/s", note="same policies"),
+    ]
+
+
+def _make_parking_env() -> Any:
+    from advtest.envs.parking import ParkingEnv
+
+    return ParkingEnv(VICTIM_SCENARIO)
+
+
+def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
+    import yaml
+
+    path = Path(__file__).resolve().parent.parent / "configs" / "victim.yaml"
+    defaults = {"learning_rate": 5e-5, "n_steps": 1024, "batch_size": 512, "n_epochs": 5,
+                "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.1, "ent_coef": 0.0,
+                "log_std_init": -1.6}
+    if not path.exists():
+        return defaults, [256, 256]
+    cfg = yaml.safe_load(path.read_text(encoding="utf-8"))
+    ppo = {k: cfg.get("ppo", {}).get(k, v) for k, v in defaults.items()}
+    return ppo, list(cfg.get("net_arch", [256, 256]))
+
+
+def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
+    """Figure (e): SB3 PPO learning on Parking-v0 with ``n_envs`` SubprocVecEnv workers."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    ppo, arch = _victim_ppo_config()
+    log_std = ppo.pop("log_std_init")
+
+    class Timer(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.rollout_s = 0.0
+            self._t = 0.0
+
+        def _on_rollout_start(self) -> None:
+            self._t = time.perf_counter()
+
+        def _on_rollout_end(self) -> None:
+            self.rollout_s += time.perf_counter() - self._t
+
+        def _on_step(self) -> bool:
+            return True
+
+    vec = make_vec_env(_make_parking_env, n_envs=n_envs, seed=0, vec_env_cls=SubprocVecEnv)
+    try:
+        model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
+                    policy_kwargs={"net_arch": dict(pi=arch, vf=arch), "log_std_init": log_std},
+                    **ppo)
+        per_rollout = ppo["n_steps"] * n_envs
+        total = max(1, round(total_steps / per_rollout)) * per_rollout
+        timer = Timer()
+        start = time.perf_counter()
+        model.learn(total_timesteps=total, callback=timer)
+        elapsed = time.perf_counter() - start
+    finally:
+        vec.close()
+    return Figure("ppo_train", total / elapsed, "env steps/s",
+                  note=f"{total} steps, {n_envs} SubprocVecEnv, net {arch}, n_steps "
+                       f"{ppo['n_steps']}, {ppo['n_epochs']} epochs; rollouts alone "
+                       f"{total / timer.rollout_s:.0f} steps/s, updates "
+                       f"{100 * (1 - timer.rollout_s / elapsed):.0f}% of the time")
+
+
+def machine() -> dict[str, Any]:
+    """What the numbers were measured on."""
+    import torch
+
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = (float("nan"),) * 3
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpu": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "load_avg_1_5_15": [round(x, 2) for x in load],
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+    }
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+    """Run every figure; ``quick`` shortens each (for CI smoke runs: noisier).
+
+    Returns:
+        ``{"quick", "machine", "wall_s", "figures": {name: Figure as dict}}``.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    rounds, chunk_s = (3, 0.3) if quick else (6, 0.6)
+    start = time.perf_counter()
+    figures = [*bench_envs(rounds, chunk_s), *bench_lockstep(rounds, chunk_s)]
+    figures.append(bench_ppo(4096 if quick else 8192))
+    return {
+        "quick": quick,
+        "machine": machine(),
+        "rounds": rounds,
+        "chunk_s": chunk_s,
+        "wall_s": round(time.perf_counter() - start, 1),
+        "figures": {f.name: asdict(f) for f in figures},
+    }
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The result as a fixed-width text table."""
+    lines = [f"{'figure':<14} {'rate':>10} {'unit':<12} {'min..max':>17} {'ratio':>18} "
+             f"{'target':>7}  note"]
+    for f in result["figures"].values():
+        rate = "skipped" if f["rate"] is None else f"{f['rate']:.0f}"
+        spread = "" if f["spread"] is None else f"{f['spread'][0]:.0f}..{f['spread'][1]:.0f}"
+        ratio = "" if f["ratio"] is None else f"{f['ratio']:.1f}x {f['ratio_to']}"
+        target = ""
+        if f["target"] is not None:
+            ok = f["ratio"] is not None and f["ratio"] >= f["target"]
+            target = f"{f['target']:.0f}x" + (" ok" if ok else " NO" if f["ratio"] else "")
+        lines.append(f"{f['name']:<14} {rate:>10} {f['unit']:<12} {spread:>17} {ratio:>18} "
+                     f"{target:>7}  {f['note']}")
+    m = result["machine"]
+    lines.append(
+        f"machine: {m['cpu']}, {m['cpu_count']} CPUs, load {m['load_avg_1_5_15']}, python "
+        f"{m['python']}, torch {m['torch']} ({m['torch_threads']} thread); {result['rounds']} "
+        f"interleaved rounds of {result['chunk_s']} s per candidate; total {result['wall_s']} s. "
+        "Absolute rates depend on the machine and its load; compare ratios.")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI: print the table; ``--json PATH`` also writes the raw result."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter, noisier run")
+    parser.add_argument("--json", type=Path, help="write the result as JSON here")
+    args = parser.parse_args(argv)
+    result = run_benchmarks(quick=args.quick)
+    print(format_table(result))
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
