@@ -107,6 +107,20 @@ def build_parser() -> argparse.ArgumentParser:
     ta.add_argument("--out", type=Path, required=True)
     ta.add_argument("--no-progress", action="store_true")
 
+    p = sub.add_parser("falsify", help="search a scenario's distributions for victim failures")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--max-examples", type=_positive, default=50)
+    p.add_argument("--seed", type=_non_negative, default=0)
+    p.add_argument("--out", type=Path, default=Path("runs/falsify"))
+
+    p = sub.add_parser("harden", help="rounds of: train an adversary, fine-tune the victim")
+    p.add_argument("--rounds", type=_positive, default=2)
+    p.add_argument("--victim", type=Path, default=Path("policies/victim.zip"))
+    p.add_argument("--out", type=Path, default=Path("reports/hardening"))
+    p.add_argument("--no-progress", action="store_true")
+
     p = sub.add_parser("bench", help="benchmarks against highway-env parking-v0")
     p.add_argument("--quick", action="store_true")
     return parser
@@ -201,6 +215,16 @@ def _dispatch(args: argparse.Namespace) -> int:
         return train_adversary_command(args.reward, config, args.out, init=args.init,
                                        victim=args.victim, scenario=args.scenario,
                                        progress=not args.no_progress)
+    if args.command == "falsify":
+        from advtest.falsify import falsify_command
+
+        return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
+                               max_examples=args.max_examples, seed=args.seed, out=args.out)
+    if args.command == "harden":
+        from advtest.train.hardening import harden_rounds_command
+
+        return harden_rounds_command(args.rounds, args.victim, args.out,
+                                     progress=not args.no_progress)
     if args.command == "bench":
         from advtest.bench import main as bench_main
 
