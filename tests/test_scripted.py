@@ -1,0 +1,83 @@
+"""Scripted drivers: the geometric parker parks the nominal scenario; the random agent replays."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from advtest.agents.scripted import RandomAgent, ScriptedParker
+from advtest.envs.core import N_FRAMES, VICTIM_FRAME
+from advtest.envs.parking import ACTION_HIGH, ACTION_LOW
+from advtest.harness.lockstep import play_lockstep
+from advtest.scenario import load_scenario, sample_layout
+
+ROOT = Path(__file__).resolve().parents[1]
+NOMINAL = load_scenario(ROOT / "scenarios" / "nominal.yaml")
+SEEDS = range(40)
+MIN_SUCCESS_RATE = 0.9
+
+
+@pytest.fixture(scope="module")
+def nominal_outcomes() -> dict[str, list[str | None]]:
+    """Termination of each of the 40 fixed nominal seeds, by alignment."""
+    jobs = ((seed, sample_layout(NOMINAL, seed)) for seed in SEEDS)
+    outcomes: dict[str, list[str | None]] = defaultdict(list)
+    keys = []
+    for finished in play_lockstep(jobs, ScriptedParker(), batch=16):
+        keys.append(finished.key)
+        outcomes[finished.match.layout.alignment].append(finished.match.termination)
+    assert sorted(keys) == list(SEEDS)
+    return outcomes
+
+
+@pytest.mark.parametrize("alignment", ["front", "rear"])
+def test_scripted_parker_parks_nominal(nominal_outcomes, alignment):
+    terminations = nominal_outcomes[alignment]
+    assert len(terminations) >= 10, "too few episodes of this alignment to judge"
+    rate = terminations.count("success") / len(terminations)
+    assert rate >= MIN_SUCCESS_RATE, f"{alignment}: {rate:.2f} success, {terminations}"
+
+
+def test_scripted_parker_batch_matches_single():
+    rng = np.random.default_rng(0)
+    batch = rng.uniform(-1.0, 1.0, size=(6, N_FRAMES * VICTIM_FRAME)).astype(np.float32)
+    parker = ScriptedParker()
+    actions, state = parker.predict(batch)
+    assert state is None
+    assert actions.shape == (6, 4) and actions.dtype == np.float32
+    for row, action in zip(batch, actions, strict=True):
+        single, _ = parker.predict(row)
+        assert single.shape == (4,)
+        assert np.array_equal(single, action)
+    assert np.all((actions >= ACTION_LOW) & (actions <= ACTION_HIGH))
+
+
+def _actions(agent: RandomAgent, n_steps: int, batch: int | None = None) -> np.ndarray:
+    shape = (N_FRAMES * VICTIM_FRAME,) if batch is None else (batch, N_FRAMES * VICTIM_FRAME)
+    obs = np.zeros(shape, np.float32)
+    return np.stack([agent.predict(obs)[0] for _ in range(n_steps)])
+
+
+def test_random_agent_is_reproducible_for_a_seed():
+    first = _actions(RandomAgent(seed=7), 30)
+    assert np.array_equal(first, _actions(RandomAgent(seed=7), 30))
+    assert not np.array_equal(first, _actions(RandomAgent(seed=8), 30))
+    agent = RandomAgent(seed=1)
+    _actions(agent, 5)
+    agent.reseed(7)
+    assert np.array_equal(_actions(agent, 30), first)
+
+
+def test_random_agent_actions_in_box_and_batch_shaped():
+    single = _actions(RandomAgent(seed=3), 200)
+    assert single.shape == (200, 4) and single.dtype == np.float32
+    batched = _actions(RandomAgent(seed=3), 50, batch=4)
+    assert batched.shape == (50, 4, 4)
+    for actions in (single, batched.reshape(-1, 4)):
+        assert np.all((actions >= ACTION_LOW) & (actions <= ACTION_HIGH))
+        # It explores the whole box, both gears included.
+        assert np.all(actions.min(axis=0) < ACTION_LOW + 0.1)
+        assert np.all(actions.max(axis=0) > ACTION_HIGH - 0.1)
