@@ -13,7 +13,11 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
     from advtest.train.manifest import write_manifest_entry
     from advtest.train.victim import train_victim
 
+    from advtest.train.curves import DEFAULT_OUT
+
     summary = train_victim(config, out, init=init, progress=progress)
+    work_curve = Path(summary["curve"])
+    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
     command = f"advtest train victim --config {config} --out {out}"
     if init is not None:
         command += f" --init {init}"
@@ -24,6 +28,9 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
         "command": command,
         **summary,
     })
+    from advtest.train.curves import publish_victim_curve
+
+    publish_victim_curve(work_curve, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...), nominal success "
           f"{summary['eval_nominal_1000']['success_rate']:.3f} over 1000 episodes")
     return 0
@@ -36,14 +43,21 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     from advtest.train.adversary import train_adversary
     from advtest.train.manifest import write_manifest_entry
 
+    from advtest.train.curves import DEFAULT_OUT
+
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
+    work_curve = Path(summary["curve"])
+    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
     command = f"advtest train adversary --reward {reward} --config {config} --out {out}"
     if init is not None:
         command += f" --init {init}"
     entry = write_manifest_entry(out, {
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
         "command": command, "victim": victim, "scenario": scenario, **summary})
+    from advtest.train.curves import publish_adversary_curve
+
+    publish_adversary_curve(work_curve, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 
