@@ -25,3 +25,8 @@ victim:
   heading: {uniform: [-10, 10]}
 episode: {timeout: 120, control_hz: 10}
 success: {position: 0.5, heading: 10, speed: 0.3}
+# Statistical gates for `pytest scenarios/` (advtest pytest plugin): a gate fails only when the
+# data show the expectation violated at the stated one-sided confidence (default 0.95).
+expect:
+  random:
+    - {metric: success_rate, op: ">=", value: 0.85}
