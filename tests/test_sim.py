@@ -262,6 +262,13 @@ def test_contact_begin_recorded_once_per_category_pair(case):
 def test_world_step_integrates_substeps_of_the_control_period(substeps):
     layout = nominal_layout(parked=(), episode=EpisodeSettings(physics_substeps=substeps))
     world = World(layout)
+    # The world raises the substep count so no car travels more than MAX_TRAVEL_M per step.
+    from advtest.sim.world import MAX_TRAVEL_M
+
+    expected = max(substeps, math.ceil(layout.victim_params.max_speed_m_s * layout.episode.dt_s
+                                       / MAX_TRAVEL_M))
+    assert world.substeps == expected
+    substeps = expected
     reference = Vehicle(layout.victim_params, layout.victim_start)
     h = layout.episode.dt_s / substeps
     for action in [(1.0, 0.0, 0.4, 0.0)] * 10 + [(0.2, 0.5, -1.0, 1.0)] * 5:
@@ -336,12 +343,6 @@ def test_no_tunnelling_at_top_speed(case, settings_name):
         assert 0.0 <= penetration <= step_m + 1e-9, (offset, penetration)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="no swept/continuous collision test and no lower bound on control_hz * "
-    "physics_substeps: at 0.5 Hz with 1 substep a car moves 6 m per physics step, more than "
-    "its length plus a wall's thickness (5 m), and passes through the east wall",
-)
 def test_slow_control_rate_scenarios_are_rejected_or_do_not_tunnel(tmp_path):
     data = yaml.safe_load((ROOT / "scenarios" / "nominal.yaml").read_text())
     data["episode"] = {"timeout": 120, "control_hz": 0.5, "physics_substeps": 1}
@@ -452,8 +453,7 @@ def test_ray_cast_matches_brute_force_reference(seed, pose, adversary_heading, m
     sensor = RangeSensor(n_rays=16, max_range_m=max_range_m)
     angles = heading + np.arange(16) * (2.0 * math.pi / 16)
     # An exactly axis-aligned ray on an edge line of a wall is the degenerate case pinned by
-    # test_ray_grazing_a_box_edge_sees_it (xfail); keep it out of this comparison.
-    assume(not np.any(angles == 0.0))
+    # Exactly-axis-aligned rays are covered by test_ray_grazing_a_box_edge_sees_it.
     world = World(sample_layout(ADJACENT_EXIT, seed), sensor)
     adversary = world.adversaries[0]
     a = adversary.centre_pose()
@@ -479,11 +479,6 @@ def test_ranges_read_zero_from_inside_an_obstacle(seed):
         assert np.all(ranges == 0.0), (box, ranges)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="slab method: a ray exactly along a box edge line gives 0 * inf = NaN and reads as a "
-    "miss (max range) although it touches the box",
-)
 def test_ray_grazing_a_box_edge_sees_it():
     # Heading 0 along y = 9.25 m, the top edge of the west wall and the bottom of the north wall:
     # ray 0 touches the west wall's corner at x = -14.5 m, 5.5 m ahead.
@@ -491,11 +486,6 @@ def test_ray_grazing_a_box_edge_sees_it():
     assert float(world.victim_ranges()[0]) == pytest.approx(5.5, abs=1e-6)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="RangeSensor.read silences divide/invalid but not overflow: a ray direction "
-    "component below ~1e-300 warns 'overflow encountered' (an error under -W error)",
-)
 def test_near_axis_ray_does_not_warn():
     world = World(nominal_layout(parked=(), victim_start=Pose(30.0, 0.0, 1e-310)))
     with warnings.catch_warnings():

@@ -58,13 +58,24 @@ class RangeSensor:
         d_u = c * dirs[:, 0] + s * dirs[:, 1]
         d_v = -s * dirs[:, 0] + c * dirs[:, 1]
         hu, hv = box_half_sizes[:, 0:1], box_half_sizes[:, 1:2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_u, inv_v = 1.0 / d_u, 1.0 / d_v
+        # A direction component of (nearly) zero: the slab is "always" crossed when the origin
+        # lies inside it and never otherwise, instead of 0 * inf = NaN.
+        tiny = 1e-12
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            safe_u = np.where(np.abs(d_u) < tiny, tiny, d_u)
+            safe_v = np.where(np.abs(d_v) < tiny, tiny, d_v)
+            inv_u, inv_v = 1.0 / safe_u, 1.0 / safe_v
             t1u, t2u = (-hu - o_u) * inv_u, (hu - o_u) * inv_u
             t1v, t2v = (-hv - o_v) * inv_v, (hv - o_v) * inv_v
+            inside_u, inside_v = np.abs(o_u) <= hu, np.abs(o_v) <= hv
+            flat_u, flat_v = np.abs(d_u) < tiny, np.abs(d_v) < tiny
+            t1u = np.where(flat_u, np.where(inside_u, -np.inf, np.inf), t1u)
+            t2u = np.where(flat_u, np.where(inside_u, np.inf, np.inf), t2u)
+            t1v = np.where(flat_v, np.where(inside_v, -np.inf, np.inf), t1v)
+            t2v = np.where(flat_v, np.where(inside_v, np.inf, np.inf), t2v)
         t_near = np.maximum(np.minimum(t1u, t2u), np.minimum(t1v, t2v))
         t_far = np.minimum(np.maximum(t1u, t2u), np.maximum(t1v, t2v))
         # Inside a box (t_near < 0 < t_far) reads 0: the car overlaps something.
-        hit = (t_far >= np.maximum(t_near, 0.0)) & np.isfinite(t_near)
+        hit = (t_far >= np.maximum(t_near, 0.0)) & (t_near < np.inf)
         dist = np.where(hit, np.maximum(t_near, 0.0), np.inf).min(axis=0)
         return np.minimum(dist, self.max_range_m).astype(np.float32)

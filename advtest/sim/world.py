@@ -22,6 +22,10 @@ from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
 
 
+#: Largest distance a car may travel in one physics step [m].
+MAX_TRAVEL_M = 0.25
+
+
 class Category(IntEnum):
     """Collision categories (pymunk collision types)."""
 
@@ -48,7 +52,13 @@ class World:
         self.layout = layout
         self.sensor = sensor or RangeSensor()
         self.dt_s = layout.episode.dt_s
-        self.substeps = max(1, int(layout.episode.physics_substeps))
+        # No tunnelling: however slow the control rate, a car moves at most MAX_TRAVEL_M per
+        # physics step (far less than a car's width or a wall's thickness).
+        top_speed = max(layout.victim_params.max_speed_m_s, layout.adversary_params.max_speed_m_s,
+                        layout.victim_params.max_reverse_speed_m_s,
+                        layout.adversary_params.max_reverse_speed_m_s)
+        self.substeps = max(1, int(layout.episode.physics_substeps),
+                            math.ceil(top_speed * self.dt_s / MAX_TRAVEL_M))
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.contacts: Counter[tuple[Category, Category]] = Counter()
