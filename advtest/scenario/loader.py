@@ -82,7 +82,22 @@ class _LocatingLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+    def construct_object(self, node: Any, deep: bool = False) -> Any:  # noqa: D102
+        try:
+            return super().construct_object(node, deep=deep)
+        except (yaml.YAMLError, _YamlProblem, RecursionError):
+            raise
+        except (ValueError, TypeError, KeyError, AttributeError, OverflowError) as exc:
+            # PyYAML's constructors fail this way on a scalar that does not fit its explicit
+            # tag (``!!timestamp x``, ``!!bool x``) or on an over-long integer.
+            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
+            detail = " ".join(str(exc).split())[:120]
+            raise _YamlProblem(f"cannot read this {tag} value ({type(exc).__name__}: {detail})",
+                               node.start_mark.line + 1) from None
+
     def construct_mapping(self, node: Any, deep: bool = False) -> Any:  # noqa: D102
+        if not isinstance(node, yaml.MappingNode):  # e.g. ``!!map scalar``
+            raise _YamlProblem(f"tag {node.tag!r} needs a mapping", node.start_mark.line + 1)
         self.flatten_mapping(node)
         result = _LineDict()
         result.line = node.start_mark.line + 1
@@ -102,6 +117,8 @@ class _LocatingLoader(yaml.SafeLoader):
         return result
 
     def construct_sequence(self, node: Any, deep: bool = False) -> Any:  # noqa: D102
+        if not isinstance(node, yaml.SequenceNode):  # e.g. ``!!seq scalar``
+            raise _YamlProblem(f"tag {node.tag!r} needs a list", node.start_mark.line + 1)
         result = _LineList(self.construct_object(child, deep=True) for child in node.value)
         result.line = node.start_mark.line + 1
         result.item_lines = [child.start_mark.line + 1 for child in node.value]
@@ -195,8 +212,20 @@ def _problems_from_validation(exc: ValidationError, data: Any, filename: str) ->
             loc = loc[: loc.index("[key]")]
             message = f"bad key: {message}"
         line = _line_of(data, loc)
-        problems.append(Problem(filename, line, format_path(loc), message))
+        # A key or message may hold newlines or control characters: keep one problem per line.
+        shown = tuple(_key_text(p) if isinstance(p, str) else p for p in loc)
+        problems.append(Problem(filename, line, format_path(shown), _one_line(message)))
     return problems
+
+
+def _one_line(text: str) -> str:
+    """``text`` with newlines and other non-printable characters escaped (``\\n``)."""
+    return text if text.isprintable() else repr(text)[1:-1]
+
+
+def _key_text(key: str) -> str:
+    """A key as shown in a field path: quoted if blank, padded or not printable."""
+    return key if key and key == key.strip() and key.isprintable() else repr(key)
 
 
 def _kind(value: Any) -> str:
