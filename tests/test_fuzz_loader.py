@@ -329,7 +329,7 @@ def test_validate_command_on_bad_files_exits_1_without_traceback(tmp_path: Path)
         ("name: t\ndescription: !!timestamp nope\ntarget: {index: 1}\n",
          r"^fuzz\.yaml:2: cannot read this !!timestamp value"),
         ("name: t\ntarget: {index: !!bool maybe}\n", r"^fuzz\.yaml:2: cannot read this !!bool"),
-        ('name: t\ntarget: {index: 1}\n"bad\\nkey": 1\n', r"^fuzz\.yaml:3: 'bad\\\\nkey': unknown"),
+        ('name: t\ntarget: {index: 1}\n"bad\\nkey": 1\n', r"^fuzz\.yaml:3: 'bad\\nkey': unknown"),
         ('name: t\ntarget: {index: 1}\n" ": 1\n', r"^fuzz\.yaml:3: ' ': unknown key"),
     ],
 )
