@@ -200,4 +200,8 @@ def load_policy(spec: str | Path, observation_space: Any, action_space: Any, *,
     if entry is None and not path.exists():
         raise PolicyError(f"{path}: no such policy file")
     model = load_sb3(path, observation_space, action_space, trusted_entry=entry)
-    return LoadedPolicy(model, text, path, sha256_of(path))
+    from advtest.agents.fast import NumpyMlpPolicy
+
+    # The numpy forward pass gives SB3's deterministic action ~100x faster per call.
+    predictor = NumpyMlpPolicy.from_sb3(model) or model
+    return LoadedPolicy(predictor, text, path, sha256_of(path))

@@ -1,0 +1,289 @@
+"""Hardening the victim: PPO fine-tuning against a mix of frozen adversaries and nominal lots.
+
+``HardeningEnv`` is the victim's env (``ParkingEnv`` observations, actions and R_V) where each
+episode draws one condition of the mix: a scenario and a frozen adversary policy acting inside
+(``none`` for the nominal scenario). Fine-tuning starts from the given victim, evaluates on fixed
+seeds in every condition, and keeps the checkpoint with the best success against the
+adversaries among those that keep nominal success >= the floor (default 0.95).
+
+``advtest harden --rounds K`` repeats: train a fresh zero-sum adversary against the current
+victim, fine-tune the victim against it (and nominal), and record per round the victim's success
+against that fresh adversary and in nominal.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from advtest.envs.core import Match
+from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv
+from advtest.envs.scenarios import layout_factory
+
+DEFAULT_CONFIG = Path("configs/hardening.yaml")
+NOMINAL_FLOOR = 0.95
+
+
+class HardeningEnv(ParkingEnv):
+    """The victim learns; each episode draws (scenario, frozen adversary) from a mix.
+
+    Args:
+        mix: ``[(scenario, adversary kind or path or None, weight), ...]``.
+    """
+
+    def __init__(self, mix: list[tuple[str, str | None, float]]) -> None:
+        super().__init__(mix[0][0])
+        from advtest.agents.policies import load_policy
+        from advtest.envs.adversarial import adversary_observation_space
+        from advtest.envs.parking import action_space
+
+        self._mix = []
+        for scenario, adversary, weight in mix:
+            factory, _ = layout_factory(scenario)
+            predictor = None
+            if adversary not in (None, "none"):
+                predictor = load_policy(adversary, adversary_observation_space(),
+                                        action_space()).predictor
+            self._mix.append((factory, predictor, float(weight)))
+        weights = np.array([w for *_, w in self._mix])
+        self._p = weights / weights.sum()
+        self._a_space = adversary_observation_space()
+        self._adversary: Any = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # type: ignore[override]
+        """Start an episode in a condition drawn from the mix."""
+        super(ParkingEnv, self).reset(seed=seed)
+        index = int(self.np_random.choice(len(self._mix), p=self._p))
+        factory, self._adversary, _ = self._mix[index]
+        self.match = Match(factory(int(self.np_random.integers(0, 2**31 - 1))))
+        return self._observation(), self.match.info()
+
+    def step(self, action: np.ndarray):  # type: ignore[override]
+        """The victim's action; the frozen adversary acts on its own observation."""
+        assert self.match is not None
+        action = np.clip(np.asarray(action, dtype=np.float32), ACTION_LOW, ACTION_HIGH)
+        adversary_actions = []
+        if self._adversary is not None and self.match.world.adversaries:
+            obs = np.clip(self.match.adversary_observation(0), self._a_space.low,
+                          self._a_space.high)
+            a, _ = self._adversary.predict(obs, deterministic=True)
+            adversary_actions = [np.clip(np.asarray(a, np.float32), ACTION_LOW, ACTION_HIGH)]
+        outcome = self.match.step(action, adversary_actions)
+        return (self._observation(), outcome.victim_reward, outcome.terminated,
+                outcome.truncated, self.match.info())
+
+
+def _mix_from(against: list[str], cfg: dict[str, Any]) -> list[tuple[str, str | None, float]]:
+    mix: list[tuple[str, str | None, float]] = []
+    for kind in against:
+        if kind == "none":
+            mix.append((cfg.get("nominal_scenario", "nominal"), None,
+                        float(cfg.get("nominal_weight", 1.0))))
+        else:
+            mix.append((cfg.get("adversarial_scenario", "adjacent_exit"), kind,
+                        float(cfg.get("adversary_weight", 1.0))))
+    return mix
+
+
+def evaluate_mix(victim: Any, mix: list[tuple[str, str | None, float]], episodes: int,
+                 seed: int) -> dict[str, float]:
+    """Victim success per condition of the mix (keys: adversary kind, ``none``)."""
+    from advtest.agents.policies import load_policy
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.envs.parking import action_space
+    from advtest.train.victim import evaluate_victim
+
+    out = {}
+    for scenario, adversary, _ in mix:
+        predictor = None
+        if adversary not in (None, "none"):
+            predictor = load_policy(adversary, adversary_observation_space(),
+                                    action_space()).predictor
+        result = evaluate_victim(victim, scenario, episodes, seed, adversary=predictor)
+        out[adversary or "none"] = result.success_rate
+    return out
+
+
+def _score(result: dict[str, float], floor: float) -> float:
+    adversarial = [v for k, v in result.items() if k != "none"]
+    nominal = result.get("none", 1.0)
+    value = float(np.mean(adversarial)) if adversarial else nominal
+    return value if nominal >= floor else value - 1.0 - (floor - nominal)
+
+
+def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = DEFAULT_CONFIG,
+                  progress: bool = True) -> dict[str, Any]:
+    """Fine-tune ``init`` against the mix; saves the best checkpoint to ``out``."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    torch.set_num_threads(1)
+    cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
+    p, ev = cfg["ppo"], cfg["eval"]
+    floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
+    seed = int(cfg["seed"])
+    mix = _mix_from(against, cfg)
+    work = out.with_suffix(".work")
+    work.mkdir(parents=True, exist_ok=True)
+    state_path = work / "state.json"
+    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
+        "steps": 0, "wall_s": 0.0, "best": None}
+    t0 = time.time() - state["wall_s"]
+    curve = work / "curve.csv"
+    kinds = [a or "none" for _, a, _ in mix]
+    if not curve.exists():
+        curve.write_text("env_steps,wall_s," + ",".join(kinds) + ",score\n")
+
+    def save_state() -> None:
+        state["wall_s"] = time.time() - t0
+        state_path.write_text(json.dumps(state, indent=1))
+
+    vec = make_vec_env(HardeningEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
+                       env_kwargs={"mix": mix},
+                       vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
+    hyper = dict(learning_rate=p["learning_rate"], n_steps=p["n_steps"],
+                 batch_size=p["batch_size"], n_epochs=p["n_epochs"], gamma=p["gamma"],
+                 gae_lambda=p["gae_lambda"], clip_range=p["clip_range"], ent_coef=p["ent_coef"])
+    ckpt = work / "last.zip"
+    model = PPO.load(str(ckpt if ckpt.exists() else init), env=vec, device="cpu",
+                     custom_objects=hyper)
+    if not ckpt.exists():
+        with torch.no_grad():
+            model.policy.log_std.fill_(p["log_std_init"])
+    if state["best"] is None:
+        result = evaluate_mix(model, mix, ev["episodes"], seed + 1000)
+        state["best"] = _score(result, floor)
+        state["best_result"] = result
+        model.save(str(work / "best.zip"))
+        with curve.open("a", newline="") as handle:
+            csv.writer(handle).writerow([0, 0.0, *[result[k] for k in kinds], state["best"]])
+        save_state()
+    done0 = int(state["steps"])
+
+    class EvalAndCheckpoint(BaseCallback):
+        def _on_training_start(self) -> None:
+            self._start = self.model.num_timesteps
+            self.next_eval = (done0 // ev["every"] + 1) * ev["every"]
+
+        def _on_step(self) -> bool:
+            done = done0 + self.model.num_timesteps - self._start
+            state["steps"] = done
+            if done >= self.next_eval:
+                self.next_eval += ev["every"]
+                result = evaluate_mix(self.model, mix, ev["episodes"], seed + 1000)
+                score = _score(result, floor)
+                with curve.open("a", newline="") as handle:
+                    csv.writer(handle).writerow([done, round(time.time() - t0, 1),
+                                                 *[result[k] for k in kinds], round(score, 4)])
+                print(f"harden {done}: {result} score {score:.3f}", flush=True)
+                if score >= state["best"]:
+                    state["best"], state["best_result"] = score, result
+                    self.model.save(str(work / "best.zip"))
+                self.model.save(str(ckpt))
+                save_state()
+            return True
+
+    remaining = int(p["total_timesteps"]) - done0
+    if remaining > 0:
+        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
+                    reset_num_timesteps=False)
+        state["steps"] = int(p["total_timesteps"])
+        model.save(str(ckpt))
+        save_state()
+    vec.close()
+    best = PPO.load(str(work / "best.zip"), device="cpu")
+    best.save(str(out))
+    final = evaluate_mix(best, mix, 500, 777)
+    return {
+        "init": str(init),
+        "against": against,
+        "config": str(config),
+        "env_steps": int(state["steps"]),
+        "wall_time_s": round(state["wall_s"], 1),
+        "net_arch": cfg.get("net_arch", [256, 256]),
+        "curve": str(curve),
+        "eval_500": final,
+    }
+
+
+def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: bool = True,
+                          config: Path = DEFAULT_CONFIG) -> int:
+    """``advtest harden``: rounds of fresh adversary, then victim fine-tuning; a report."""
+    from advtest.train.adversary import evaluate_pair, train_adversary
+    from advtest.train.victim import evaluate_victim
+
+    cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
+    out.mkdir(parents=True, exist_ok=True)
+    rows_path = out / "rounds.json"
+    rows: list[dict[str, Any]] = json.loads(rows_path.read_text()) if rows_path.exists() else []
+    current = victim
+    for r in range(1, rounds + 1):
+        round_dir = out / f"round{r}"
+        round_dir.mkdir(exist_ok=True)
+        done = [row for row in rows if row["round"] == r]
+        if done:
+            current = Path(done[0]["victim_after"])
+            continue
+        adversary = round_dir / "adversary.zip"
+        train_adversary("zero-sum", Path(cfg["adversary_config"]), adversary, init=None,
+                        victim=str(current), scenario="adjacent_exit", progress=progress)
+        from advtest.agents.policies import load_policy
+        from advtest.envs.adversarial import adversary_observation_space
+        from advtest.envs.parking import action_space, victim_observation_space
+
+        def load(path: Path, space: Any) -> Any:
+            return load_policy(str(path), space, action_space()).predictor
+
+        before_v = load(current, victim_observation_space())
+        fresh = load(adversary, adversary_observation_space())
+        before = evaluate_pair(before_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
+        hardened = round_dir / "victim.zip"
+        harden_victim(current, [str(adversary), "none"], hardened, config=config,
+                      progress=progress)
+        after_v = load(hardened, victim_observation_space())
+        after = evaluate_pair(after_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
+        nominal = evaluate_victim(after_v, "nominal", cfg["eval"]["episodes"], 98)
+        rows.append({
+            "round": r, "victim_before": str(current), "adversary": str(adversary),
+            "victim_after": str(hardened),
+            "success_vs_fresh_adversary_before": before["victim_success"],
+            "success_vs_fresh_adversary_after": after["victim_success"],
+            "nominal_success_after": nominal.success_rate,
+            "episodes": cfg["eval"]["episodes"],
+        })
+        rows_path.write_text(json.dumps(rows, indent=1))
+        current = hardened
+    _write_hardening_report(out, rows)
+    print(f"wrote {out / 'report.md'}")
+    return 0
+
+
+def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
+    from advtest.metrics import wilson_interval
+
+    lines = ["# Iterated hardening", "",
+             "Each round trains a fresh zero-sum adversary against the current victim, then "
+             "fine-tunes the victim against it and the nominal scenario "
+             "(`advtest harden`). Success rates with Wilson 95% intervals.", "",
+             "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after |",
+             "|---|---|---|---|"]
+
+    def cell(rate: float, n: int) -> str:
+        lo, hi = wilson_interval(round(rate * n), n)
+        return f"{rate:.1%} [{lo:.1%}, {hi:.1%}]"
+
+    for row in rows:
+        n = row["episodes"]
+        lines.append(f"| {row['round']} | {cell(row['success_vs_fresh_adversary_before'], n)} | "
+                     f"{cell(row['success_vs_fresh_adversary_after'], n)} | "
+                     f"{cell(row['nominal_success_after'], n)} |")
+    (out / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
