@@ -51,10 +51,12 @@ class Figure:
     name: str
     rate: float | None  # steps per wall second (median over rounds); None when skipped
     unit: str
-    ratio: float | None = None  # median per-round ratio to ``ratio_to``
+    cpu_rate: float | None = None  # steps per second of this process's CPU time (median)
+    ratio: float | None = None  # median per-round ratio of CPU-time rates to ``ratio_to``
+    ratio_wall: float | None = None  # the same from wall-clock rates (load-sensitive)
     ratio_to: str | None = None
     target: float | None = None
-    spread: tuple[float, float] | None = None  # min, max of the per-round rates
+    spread: tuple[float, float] | None = None  # min, max of the per-round wall rates
     note: str = ""
 
 
@@ -63,8 +65,16 @@ class Runner:
     """Something that runs for about ``chunk_s`` seconds and says how many steps it made."""
 
     def run(self, chunk_s: float) -> tuple[int, float]:
-        """Run for about ``chunk_s`` wall seconds; ``(steps, elapsed seconds)``."""
+        """Run for about ``chunk_s`` wall seconds; ``(steps, elapsed wall seconds)``."""
         raise NotImplementedError
+
+
+@dataclass
+class Rates:
+    """Per-round rates of one runner: by wall clock and by this process's CPU time."""
+
+    wall: list[float]
+    cpu: list[float]
 
 
 class EnvRunner(Runner):
@@ -162,16 +172,24 @@ class LockstepRunner(Runner):
 
 
 def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
-               warmup_s: float = 0.2) -> dict[str, list[float]]:
-    """Per-round rates (steps/s) of each runner, run in alternating order after a warm-up."""
+               warmup_s: float = 0.2) -> dict[str, Rates]:
+    """Per-round rates (steps/s) of each runner, run in alternating order after a warm-up.
+
+    Each chunk is timed by the wall clock and by ``time.process_time``: with other processes
+    competing for the CPUs, the CPU-time rate is what this code costs and the wall rate is what
+    this machine delivered at that moment.
+    """
     for runner in runners.values():
         runner.run(warmup_s)
-    rates: dict[str, list[float]] = {name: [] for name in runners}
+    rates = {name: Rates([], []) for name in runners}
     names = list(runners)
     for r in range(rounds):
         for name in names if r % 2 == 0 else reversed(names):
+            cpu0 = time.process_time()
             steps, elapsed = runners[name].run(chunk_s)
-            rates[name].append(steps / elapsed)
+            cpu = max(time.process_time() - cpu0, 1e-9)
+            rates[name].wall.append(steps / elapsed)
+            rates[name].cpu.append(steps / cpu)
     return rates
 
 
@@ -179,8 +197,15 @@ def _median_ratio(num: list[float], den: list[float]) -> float:
     return statistics.median(a / b for a, b in zip(num, den, strict=True))
 
 
-def _figure(name: str, rates: list[float], unit: str = "steps/s", **kw: Any) -> Figure:
-    return Figure(name, statistics.median(rates), unit, spread=(min(rates), max(rates)), **kw)
+def _figure(name: str, rates: Rates, unit: str = "steps/s", ratio_to: Rates | None = None,
+            ratio_name: str | None = None, **kw: Any) -> Figure:
+    extra: dict[str, Any] = {}
+    if ratio_to is not None:
+        extra = {"ratio": _median_ratio(rates.cpu, ratio_to.cpu),
+                 "ratio_wall": _median_ratio(rates.wall, ratio_to.wall), "ratio_to": ratio_name}
+    return Figure(name, statistics.median(rates.wall), unit,
+                  cpu_rate=statistics.median(rates.cpu),
+                  spread=(min(rates.wall), max(rates.wall)), **extra, **kw)
 
 
 # -- policies ----------------------------------------------------------------------------------
@@ -262,7 +287,7 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
                                        f"{victim_label}")):
         extra: dict[str, Any] = {"target": TARGETS[name], "note": note}
         if highway is not None:
-            extra.update(ratio=_median_ratio(rates[name], rates["highway"]), ratio_to="highway")
+            extra.update(ratio_to=rates["highway"], ratio_name="highway")
         figures.append(_figure(name, rates[name], **extra))
     for runner in runners.values():
         runner.env.close()  # type: ignore[attr-defined]
@@ -290,8 +315,7 @@ def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Fig
             f"adversary: {adversary_label}")
     return [
         _figure("lockstep_b16", rates["lockstep_b16"], "sim steps/s",
-                ratio=_median_ratio(rates["lockstep_b16"], rates["lockstep_b1"]),
-                ratio_to="lockstep_b1", note=note),
+                ratio_to=rates["lockstep_b1"], ratio_name="lockstep_b1", note=note),
         _figure("lockstep_b1", rates["lockstep_b1"], "sim steps/s", note="same policies"),
     ]
 
@@ -405,24 +429,28 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
 
 def format_table(result: dict[str, Any]) -> str:
     """The result as a fixed-width text table."""
-    lines = [f"{'figure':<14} {'rate':>10} {'unit':<12} {'min..max':>17} {'ratio':>18} "
-             f"{'target':>7}  note"]
+    lines = [f"{'figure':<13} {'wall rate':>9} {'CPU rate':>9} {'unit':<11} {'wall min..max':>13} "
+             f"{'ratio (CPU)':>20} {'(wall)':>7} {'target':>8}  note"]
     for f in result["figures"].values():
         rate = "skipped" if f["rate"] is None else f"{f['rate']:.0f}"
+        cpu = "" if f["cpu_rate"] is None else f"{f['cpu_rate']:.0f}"
         spread = "" if f["spread"] is None else f"{f['spread'][0]:.0f}..{f['spread'][1]:.0f}"
         ratio = "" if f["ratio"] is None else f"{f['ratio']:.1f}x {f['ratio_to']}"
+        ratio_wall = "" if f["ratio_wall"] is None else f"{f['ratio_wall']:.1f}x"
         target = ""
         if f["target"] is not None:
-            ok = f["ratio"] is not None and f["ratio"] >= f["target"]
-            target = f"{f['target']:.0f}x" + (" ok" if ok else " NO" if f["ratio"] else "")
-        lines.append(f"{f['name']:<14} {rate:>10} {f['unit']:<12} {spread:>17} {ratio:>18} "
-                     f"{target:>7}  {f['note']}")
+            verdict = "" if f["ratio"] is None else " ok" if f["ratio"] >= f["target"] else " NO"
+            target = f">={f['target']:.0f}x{verdict}"
+        lines.append(f"{f['name']:<13} {rate:>9} {cpu:>9} {f['unit']:<11} {spread:>13} "
+                     f"{ratio:>20} {ratio_wall:>7} {target:>8}  {f['note']}")
     m = result["machine"]
     lines.append(
         f"machine: {m['cpu']}, {m['cpu_count']} CPUs, load {m['load_avg_1_5_15']}, python "
         f"{m['python']}, torch {m['torch']} ({m['torch_threads']} thread); {result['rounds']} "
-        f"interleaved rounds of {result['chunk_s']} s per candidate; total {result['wall_s']} s. "
-        "Absolute rates depend on the machine and its load; compare ratios.")
+        f"interleaved rounds of {result['chunk_s']} s per candidate; total {result['wall_s']} s.")
+    lines.append(
+        "Ratios are medians of per-round ratios of CPU-time rates (process_time), which the "
+        "machine's other load disturbs least; wall rates depend on the machine and its load.")
     return "\n".join(lines)
 
 
