@@ -57,8 +57,13 @@ def read_manifest(folder: Path | None = None) -> dict[str, Any]:
     path = (folder or policies_dir()) / MANIFEST
     if not path.exists():
         return {}
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    return dict(data.get("policies", {}))
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        return dict(data.get("policies", {}))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, AttributeError, TypeError,
+            ValueError) as exc:
+        raise PolicyError(f"{path}: unreadable manifest ({type(exc).__name__}: "
+                          f"{' '.join(str(exc).split())[:200]})") from None
 
 
 @dataclass
@@ -119,12 +124,16 @@ def _load_weights_only(path: Path, entry: dict[str, Any], observation_space: Any
                        "log_std_init": -1.0},
         device="cpu",
     )
-    with zipfile.ZipFile(path) as archive:
-        state = torch.load(io.BytesIO(archive.read("policy.pth")), map_location="cpu",
-                           weights_only=True)
+    try:
+        with zipfile.ZipFile(path) as archive:
+            state = torch.load(io.BytesIO(archive.read("policy.pth")), map_location="cpu",
+                               weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - weights_only refusing a pickle, torn data, ...
+        raise PolicyError(f"{path}: policy.pth is not a plain tensor file: "
+                          f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}") from None
     try:
         model.policy.load_state_dict(state)
-    except RuntimeError as exc:
+    except (RuntimeError, TypeError, AttributeError) as exc:
         raise PolicyError(f"{path}: weights do not fit the manifest's architecture: {exc}") from None
     return model
 
