@@ -14,8 +14,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -67,38 +68,60 @@ class _Policies:
 _WORKER: dict[str, Any] = {}
 
 
-def load_run_policies(spec: RunSpec) -> _Policies:
+#: ``{name: predictor}``: objects used for the spec's victim or adversary of that name instead
+#: of loading one (a hook for tests and embedding; the name is what the records show).
+Predictors = Mapping[str, Any]
+
+
+def load_run_policies(spec: RunSpec, predictors: Predictors | None = None) -> _Policies:
     """Load the victim and the adversary of a run (raises PolicyError with a clear message)."""
     from advtest.agents.policies import load_policy
     from advtest.envs.adversarial import adversary_observation_space
     from advtest.envs.parking import action_space, victim_observation_space
 
-    victim = load_policy(spec.victim, victim_observation_space(), action_space())
+    given = dict(predictors or {})
+    if spec.victim in given:
+        victim_predictor, victim_sha = given[spec.victim], None
+    else:
+        victim = load_policy(spec.victim, victim_observation_space(), action_space())
+        victim_predictor, victim_sha = victim.predictor, victim.sha256
     adversary: Any = None
     adversary_sha = None
-    if spec.adversary == "random":
+    if spec.adversary in given:
+        adversary = given[spec.adversary]
+    elif spec.adversary == "random":
         adversary = EpisodeRandom()
     elif spec.adversary != "none":
         loaded = load_policy(spec.adversary, adversary_observation_space(), action_space())
         adversary, adversary_sha = loaded.predictor, loaded.sha256
-    return _Policies(victim.predictor, adversary, victim.sha256, adversary_sha)
+    return _Policies(victim_predictor, adversary, victim_sha, adversary_sha)
 
 
-def _init_worker(spec: RunSpec) -> None:
+def _init_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
     import torch
 
     torch.set_num_threads(1)
     from advtest.scenario.loader import load_scenario
 
+    from advtest.paths import resolve_scenario
+
     _WORKER["spec"] = spec
-    _WORKER["scenario"] = load_scenario(spec.scenario)
-    _WORKER["policies"] = load_run_policies(spec)
+    _WORKER["scenario"] = load_scenario(resolve_scenario(spec.scenario))
+    _WORKER["policies"] = load_run_policies(spec, predictors)
 
 
-def play_chunk(start: int, spec: RunSpec | None = None) -> list[dict[str, Any]]:
+def _init_pool_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
+    # Ctrl-C reaches the whole process group: the parent handles it (saved prefix, exit 130);
+    # a worker interrupted in its task queue would print a traceback of its own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _init_worker(spec, predictors)
+
+
+def play_chunk(start: int, spec: RunSpec | None = None,
+               predictors: Predictors | None = None) -> list[dict[str, Any]]:
     """Play the chunk of episodes beginning at ``start``; records as dicts, in index order."""
     if spec is not None and _WORKER.get("spec") != spec:
-        _init_worker(spec)
+        _init_worker(spec, predictors)
     spec = _WORKER["spec"]
     scenario = _WORKER["scenario"]
     policies: _Policies = _WORKER["policies"]
@@ -205,14 +228,20 @@ def _existing_prefix(path: Path, spec: RunSpec, scenario_sha: str) -> list[Episo
 
 def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local",
             resume: bool = False, address: str | None = None, progress: bool = True,
-            label: str | None = None) -> RunOutcome:
-    """Run ``spec`` writing ``out/episodes.jsonl``; returns the records in index order."""
+            label: str | None = None, predictors: Predictors | None = None) -> RunOutcome:
+    """Run ``spec`` writing ``out/episodes.jsonl``; returns the records in index order.
+
+    ``predictors`` maps a victim or adversary name of ``spec`` to a predictor object used
+    instead of loading that policy (it must be picklable for worker processes or Ray).
+    """
     from tqdm.auto import tqdm
 
     from advtest.scenario.loader import load_scenario
 
-    scenario = load_scenario(spec.scenario)  # raises ScenarioError: located, clean
-    policies = load_run_policies(spec)  # raises PolicyError before any episode runs
+    from advtest.paths import resolve_scenario
+
+    scenario = load_scenario(resolve_scenario(spec.scenario))  # ScenarioError: located, clean
+    policies = load_run_policies(spec, predictors)  # PolicyError before any episode runs
     scenario_sha = scenario.sha256 or ""
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -237,7 +266,8 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
                unit="ep", disable=not progress, dynamic_ncols=True)
     successes = sum(r.success for r in records)
     try:
-        for chunk_records in _chunk_results(spec, chunks, workers, backend, address):
+        for chunk_records in _chunk_results(spec, chunks, workers, backend, address,
+                                            predictors):
             for data in chunk_records:
                 record = EpisodeRecord.from_dict(data)
                 if record.episode < len(records):
@@ -252,8 +282,11 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
         handle.close()
         bar.close()
     del policies
+    given = predictors or {}
     return RunOutcome(spec, records, time.time() - start_time,
-                      _sha(spec.victim), _sha(spec.adversary), scenario_sha, resumed_from)
+                      None if spec.victim in given else _sha(spec.victim),
+                      None if spec.adversary in given else _sha(spec.adversary),
+                      scenario_sha, resumed_from)
 
 
 def _sha(kind: str) -> str | None:
@@ -266,21 +299,23 @@ def _sha(kind: str) -> str | None:
 
 
 def _chunk_results(spec: RunSpec, chunks: list[int], workers: int, backend: str,
-                   address: str | None) -> Iterator[list[dict[str, Any]]]:
+                   address: str | None, predictors: Predictors | None = None,
+                   ) -> Iterator[list[dict[str, Any]]]:
     """Chunk results in chunk order, computed by the chosen backend."""
     if backend == "ray":
-        yield from _ray_results(spec, chunks, address, workers)
+        yield from _ray_results(spec, chunks, address, workers, predictors)
         return
     if backend != "local":
         raise RunError(f"unknown backend {backend!r}: use local or ray")
     if workers <= 1 or len(chunks) <= 1:
-        _init_worker(spec)
+        _init_worker(spec, predictors)
         for start in chunks:
             yield play_chunk(start)
         return
     yield from _ordered(
         lambda pool, start: pool.submit(play_chunk, start),
-        ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(spec,)),
+        ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
+                            initargs=(spec, predictors)),
         chunks, workers)
 
 
@@ -313,8 +348,8 @@ def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
         pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _ray_results(spec: RunSpec, chunks: list[int], address: str | None,
-                 workers: int) -> Iterator[list[dict[str, Any]]]:
+def _ray_results(spec: RunSpec, chunks: list[int], address: str | None, workers: int,
+                 predictors: Predictors | None = None) -> Iterator[list[dict[str, Any]]]:
     try:
         import ray
     except ImportError:
@@ -326,7 +361,7 @@ def _ray_results(spec: RunSpec, chunks: list[int], address: str | None,
             ray.init(num_cpus=max(1, workers), ignore_reinit_error=True, log_to_driver=False,
                      include_dashboard=False)
     remote = ray.remote(num_cpus=1)(play_chunk)
-    refs = {start: remote.remote(start, spec) for start in chunks}
+    refs = {start: remote.remote(start, spec, predictors) for start in chunks}
     for start in chunks:
         yield ray.get(refs[start])
 

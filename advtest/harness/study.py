@@ -77,7 +77,9 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
     from advtest.paths import resolve_scenario
     from advtest.report.build import write_reports
 
-    scenario_path = str(resolve_scenario(scenario))
+    # Keep what the user typed (a path, or a shipped stem): replay commands stay portable.
+    resolve_scenario(scenario)
+    scenario_path = scenario
     if episode is not None:
         # Replay one episode exactly: play its chunk (determinism is per chunk), keep it.
         return _replay(scenario_path, victim, adversary, seed, episode, out)
@@ -147,7 +149,6 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
                   out: Path, resume: bool, address: str | None, progress: bool = True,
                   notes: Path | None = None) -> dict[str, Any] | None:
     """``advtest study``: the paper's four conditions on the shipped defaults."""
-    from advtest.paths import shipped_scenario
     from advtest.report.build import write_reports
 
     missing = missing_policies(victim)
@@ -168,7 +169,7 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
     for name, (scenario, adversary) in STUDY_CONDITIONS.items():
         if name in skipped:
             continue
-        spec = RunSpec(str(shipped_scenario(scenario)), victim, adversary, episodes, seed)
+        spec = RunSpec(scenario, victim, adversary, episodes, seed)
         outcome = execute(spec, out / name, workers=workers, backend=backend, resume=resume,
                           address=address, progress=progress, label=name)
         conditions[name] = condition_entry(outcome)

@@ -1,0 +1,20 @@
+# Fresh zero-sum adversary of one `advtest harden` round (smaller budget than the shipped one).
+# used by: advtest harden --rounds K (configs/hardening.yaml: adversary_config)
+seed: 31
+n_envs: 4
+net_arch: [128, 128]
+ppo:
+  total_timesteps: 300000
+  learning_rate: 0.0003
+  n_steps: 1024
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  log_std_init: -0.5
+  checkpoint_every: 50000
+eval:
+  episodes: 160
+  every: 100000
