@@ -316,11 +316,11 @@ def _chunk_results(spec: RunSpec, chunks: list[int], workers: int, backend: str,
         lambda pool, start: pool.submit(play_chunk, start),
         ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
                             initargs=(spec, predictors)),
-        chunks, workers)
+        chunks, workers, spec.episodes)
 
 
 def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
-             chunks: list[int], workers: int) -> Iterator[list[dict[str, Any]]]:
+             chunks: list[int], workers: int, episodes: int) -> Iterator[list[dict[str, Any]]]:
     """Submit a bounded window of chunks and yield results in chunk order."""
     results: dict[int, list[dict[str, Any]]] = {}
     futures: dict[Future, int] = {}
@@ -337,10 +337,15 @@ def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
                 try:
                     results[start] = future.result()
                 except Exception as exc:  # a dead worker surfaces here (BrokenProcessPool)
+                    # A killed worker breaks the whole pool: every chunk in flight is lost, and
+                    # which of them the dead worker held is unknown, so name them all.
+                    lost = sorted([start, *futures.values()])
+                    saved = chunks[next_index]
                     raise RunError(
-                        f"worker failed on episodes {start}..{start + CHUNK - 1}: "
-                        f"{type(exc).__name__}: {exc}; the records before them are saved, "
-                        "rerun with --resume") from None
+                        f"worker failed while playing episodes {lost[0]}.."
+                        f"{min(lost[-1] + CHUNK, episodes) - 1} "
+                        f"({type(exc).__name__}: {' '.join(str(exc).split())}); the records "
+                        f"before episode {saved} are saved, rerun with --resume") from None
             while next_index < len(chunks) and chunks[next_index] in results:
                 yield results.pop(chunks[next_index])
                 next_index += 1
