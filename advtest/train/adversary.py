@@ -138,7 +138,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         save_state()
     vec.close()
     model.save(str(out))
-    final = evaluate_pair(frozen_victim, model, scenario, 500, 4242)
+    final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)
     return {
         "env_steps": int(state["steps"]) + (0 if init is None else 0),
         "init": str(init) if init else None,

@@ -30,9 +30,10 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
     })
     from advtest.train.curves import publish_victim_curve
 
-    publish_victim_curve(work_curve, name=out.stem)
+    publish_victim_curve(work_curve, DEFAULT_OUT, name=out.stem)
+    final = summary["eval_nominal_1000"]
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...), nominal success "
-          f"{summary['eval_nominal_1000']['success_rate']:.3f} over 1000 episodes")
+          f"{final['success_rate']:.3f} over {final['episodes']} fixed-seed episodes")
     return 0
 
 
@@ -57,7 +58,7 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
         "command": command, "victim": victim, "scenario": scenario, **summary})
     from advtest.train.curves import publish_adversary_curve
 
-    publish_adversary_curve(work_curve, name=out.stem)
+    publish_adversary_curve(work_curve, DEFAULT_OUT, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 

@@ -357,7 +357,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
 
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
-    final = evaluate_victim(best, cfg["scenario"], 1000, 12345)
+    final = evaluate_victim(best, cfg["scenario"], int(ev.get("final_episodes", 1000)), 12345)
     state["phase"] = "done"
     save_state()
     return {
@@ -365,6 +365,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         "wall_time_s": round(state["wall_s"], 1),
         "curve": str(work / "curve.csv"),
         "eval_nominal_1000": {
+            "episodes": final.episodes,
             "success_rate": final.success_rate,
             "by_alignment": final.by_alignment,
             "alignment_error_deg": final.alignment_error_deg,

@@ -1,0 +1,105 @@
+"""Training pipelines: shipped victim quality, tiny-budget smoke runs, resume, hardening env."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from advtest.agents.policies import load_policy, read_manifest, sha256_of, shipped_policy_path
+from advtest.envs.parking import action_space, victim_observation_space
+
+TINY_VICTIM = {
+    "seed": 1, "scenario": "nominal", "n_envs": 1, "net_arch": [32, 32],
+    "bc": {"demo_episodes": 6, "action_noise": [0.15, 0.15, 0.25, 0.0], "dagger_rounds": 1,
+           "dagger_episodes": 4, "epochs": 2, "batch_size": 256, "learning_rate": 0.001,
+           "value_epochs": 1},
+    "ppo": {"total_timesteps": 512, "learning_rate": 5e-5, "n_steps": 256, "batch_size": 128,
+            "n_epochs": 1, "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.1,
+            "ent_coef": 0.0, "log_std_init": -1.6, "checkpoint_every": 256},
+    "eval": {"episodes": 4, "every": 256, "final_episodes": 8},
+}
+TINY_ADVERSARY = {
+    "seed": 1, "n_envs": 1, "net_arch": [16, 16],
+    "ppo": {"total_timesteps": 512, "learning_rate": 3e-4, "n_steps": 256, "batch_size": 128,
+            "n_epochs": 1, "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2,
+            "ent_coef": 0.0, "log_std_init": -0.5, "checkpoint_every": 256},
+    "eval": {"episodes": 4, "every": 256, "final_episodes": 8},
+}
+
+
+def _write(path: Path, data: dict) -> Path:
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
+def test_shipped_victim_is_verified_and_parks() -> None:
+    from advtest.train.victim import evaluate_victim
+
+    entry = read_manifest()["victim.zip"]
+    assert entry["sha256"] == sha256_of(shipped_policy_path("victim"))
+    assert entry["eval_nominal_1000"]["success_rate"] >= 0.95
+    victim = load_policy("victim", victim_observation_space(), action_space()).predictor
+    result = evaluate_victim(victim, "nominal", 48, seed=2024)
+    assert result.success_rate >= 0.9, result
+    assert result.by_alignment["front"] >= 0.8 and result.by_alignment["rear"] >= 0.8
+
+
+def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
+    from advtest.train import commands
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    config = _write(tmp_path / "victim.yaml", TINY_VICTIM)
+    out = tmp_path / "policies" / "victim.zip"
+    assert commands.train_victim_command(config, out, progress=False) == 0
+    entry = read_manifest(out.parent)["victim.zip"]
+    assert entry["sha256"] == sha256_of(out)
+    assert entry["env_steps"] > 512 and entry["role"] == "victim"
+    assert (tmp_path / "curves" / "victim_curve.svg").exists()
+    # A rerun resumes a finished run: no training, the same weights.
+    before = sha256_of(out.with_suffix(".work") / "best.zip")
+    assert commands.train_victim_command(config, out, progress=False) == 0
+    assert sha256_of(out.with_suffix(".work") / "best.zip") == before
+    model = load_policy(str(out), victim_observation_space(), action_space())
+    assert model.sha256 == sha256_of(out)
+
+
+def test_adversary_training_smoke(tmp_path: Path, monkeypatch) -> None:
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.train import commands
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
+    out = tmp_path / "adv.zip"
+    assert commands.train_adversary_command("zero-sum", config, out, init=None,
+                                            victim="scripted", scenario="adjacent_exit",
+                                            progress=False) == 0
+    entry = read_manifest(tmp_path)["adv.zip"]
+    assert entry["reward"] == "zero-sum" and entry["env_steps"] == 512
+    assert 0.0 <= entry["eval_500"]["victim_success"] <= 1.0
+    load_policy(str(out), adversary_observation_space(), action_space())
+    # The safe adversary continues from the zero-sum weights.
+    safe = tmp_path / "safe.zip"
+    assert commands.train_adversary_command("safe", config, safe, init=out, victim="scripted",
+                                            scenario="adjacent_exit", progress=False) == 0
+    assert read_manifest(tmp_path)["safe.zip"]["init"] == str(out)
+
+
+def test_hardening_env_passes_the_checker() -> None:
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from advtest.train.hardening import HardeningEnv
+
+    env = HardeningEnv([("nominal", None, 1.0), ("adjacent_exit", "random", 1.0)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+    seen = set()
+    for seed in range(12):
+        env.reset(seed=seed)
+        seen.add(env.match.layout.scenario)
+    assert seen == {"nominal", "adjacent_exit"}
