@@ -401,6 +401,9 @@ def machine() -> dict[str, Any]:
         "load_avg_1_5_15": [round(x, 2) for x in load],
         "torch": torch.__version__,
         "torch_threads": torch.get_num_threads(),
+        # numpy's BLAS threads matter for numpy policy forward passes at batch > 1
+        "blas_env": {k: os.environ[k] for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                "MKL_NUM_THREADS") if k in os.environ},
     }
 
 
@@ -446,7 +449,8 @@ def format_table(result: dict[str, Any]) -> str:
     m = result["machine"]
     lines.append(
         f"machine: {m['cpu']}, {m['cpu_count']} CPUs, load {m['load_avg_1_5_15']}, python "
-        f"{m['python']}, torch {m['torch']} ({m['torch_threads']} thread); {result['rounds']} "
+        f"{m['python']}, torch {m['torch']} ({m['torch_threads']} thread), BLAS env "
+        f"{m['blas_env'] or 'unset'}; {result['rounds']} "
         f"interleaved rounds of {result['chunk_s']} s per candidate; total {result['wall_s']} s.")
     lines.append(
         "Ratios are medians of per-round ratios of CPU-time rates (process_time), which the "
