@@ -243,7 +243,7 @@ def expectation_label(metric: str, op: str, value: float, confidence: float = 0.
 def _fmt(x: float) -> str:
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
-    return f"{x:.4g}" if abs(x) >= 1 or x == 0 else f"{x:.3f}"
+    return f"{x:.1f}" if abs(x) >= 100 else f"{x:.3f}"
 
 
 @dataclass
@@ -388,7 +388,6 @@ class AdvtestSession:
         self.collected: dict[Path, set[str]] = {}
         self.ran: dict[Path, set[str]] = {}
         self.modules: dict[Path, set[Path]] = {}
-        self._count = 0
 
     @property
     def defaults(self) -> _Defaults:
@@ -470,8 +469,7 @@ class AdvtestSession:
         cached = self.cache.get(key)
         if cached is not None:
             return cached
-        self._count += 1
-        out = self._tmp_dir(f"{path.stem}-{adversary_label}-{self._count}")
+        out = self._tmp_dir(f"{path.stem}-{Path(adversary_label).stem}")
         outcome = execute(spec, out, workers=workers or d.workers, progress=False)
         condition = condition_entry(outcome)
         from advtest.harness.study import provenance
@@ -593,8 +591,13 @@ _HEADER = ("# advtest baseline: rewrite with `pytest --advtest-regen`. Rates are
 
 
 def _dump(data: Mapping[str, Any]) -> str:
-    return _HEADER + yaml.safe_dump(dict(data), sort_keys=False, default_flow_style=None,
-                                    width=100)
+    """Baseline YAML: the run's identity, then one line per metric (diffs stay readable)."""
+    head = {k: v for k, v in data.items() if k != "metrics"}
+    lines = [_HEADER + yaml.safe_dump(head, sort_keys=False, width=1000), "metrics:\n"]
+    for key, entry in data["metrics"].items():
+        flow = yaml.safe_dump(entry, sort_keys=False, default_flow_style=True, width=1000)
+        lines.append(f"  {key}: {flow.strip()}\n")
+    return "".join(lines)
 
 
 @dataclass(frozen=True)
@@ -648,7 +651,7 @@ def _table(changes: Sequence[BaselineChange], n_base: int, n_obt: int) -> str:
         flag = "  REGRESSION" if c.regression else ("  improved" if c.improvement else "")
         tol = f", tolerance {c.tolerance:g}" if c.tolerance is not None else ""
         rows.append(f"  {c.metric:<22} {_fmt(c.baseline):>10} {_fmt(c.obtained):>10} "
-                    f"{c.obtained - c.baseline:>+10.4g}  {c.p_value:>7.3g}  {c.test}{tol}{flag}")
+                    f"{c.obtained - c.baseline:>+10.3f}  {c.p_value:>7.3g}  {c.test}{tol}{flag}")
     return f"  ({n_base} baseline episodes, {n_obt} obtained)\n" + "\n".join(rows)
 
 
@@ -804,8 +807,12 @@ class ExpectationItem(pytest.Item):
         return super().repr_failure(excinfo)
 
     def reportinfo(self) -> tuple[Path, int | None, str]:
-        """Where the item comes from (no domain: pytest would turn its dots into ``::``)."""
-        return self.path, None, ""
+        """Where the item comes from.
+
+        The domain (the failure headline) must not be a suffix of the node id: pytest would
+        turn its dots into ``::`` in verbose lines.
+        """
+        return self.path, None, f"{self.path.name} [{self.kind}] {self.name}"
 
 
 # --------------------------------------------------------------------------- summary
