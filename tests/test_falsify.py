@@ -1,0 +1,100 @@
+"""advtest falsify: Hypothesis search over a scenario's free parameters for victim failures."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+from hypothesis import HealthCheck, given, settings
+
+from advtest.cli import main
+from advtest.falsify import Falsifier, falsify_command, fixed_scenarios
+from advtest.scenario import dump_scenario, load_scenario, load_scenario_text
+
+REPO = Path(__file__).resolve().parents[1]
+ADJACENT = REPO / "scenarios" / "adjacent_exit.yaml"
+DISTRIBUTIONS = re.compile(r"\b(uniform|randint|choice)\b")
+
+
+def _no_distributions(path: Path) -> bool:
+    # Everything after the name and description (which may quote the source's path).
+    return not DISTRIBUTIONS.search(path.read_text().split("\nlot:")[1])
+
+
+@settings(max_examples=25, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(fixed_scenarios(load_scenario(ADJACENT)))
+def test_fixed_scenarios_stay_within_the_distributions(spec):
+    text = dump_scenario(spec)
+    assert not DISTRIBUTIONS.search(text.split("lot:")[1])
+    assert load_scenario_text(text) == spec
+    assert spec.expect is None
+    assert 2 <= spec.target.index <= 7 and spec.target.alignment in ("front", "rear")
+    (adversary,) = spec.adversaries
+    assert adversary.slot_offset in (-1, 1) and adversary.facing in ("in", "out")
+    assert 10 <= spec.victim.distance <= 16 and -1 <= spec.victim.lateral <= 1
+    (parked,) = spec.environment_vehicles.slots
+    assert parked.offset == -adversary.slot_offset  # within 1, the other neighbour
+
+
+def test_finds_a_reproducing_failure_of_the_scripted_parker(tmp_path, capsys):
+    out = tmp_path / "found"
+    status = falsify_command(str(ADJACENT), adversary="random", victim="scripted",
+                             max_examples=60, seed=1, out=out)
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    written = sorted(out.glob("*.yaml"))
+    assert written, printed
+    assert "reproduced" in printed
+    commands = re.findall(r"^\s+(advtest run .* --episodes 1 --seed \d+)$", printed, re.M)
+    assert len(commands) == len(written)
+    for path, command in zip(written, commands, strict=True):
+        assert _no_distributions(path)
+        load_scenario(path)  # valid
+        # The printed command, run through the CLI, fails the same episode.
+        argv = shlex.split(command)[1:] + ["--out", str(tmp_path / f"replay-{path.stem}")]
+        assert main(argv) == 0
+        results = json.loads((tmp_path / f"replay-{path.stem}" / "results.json").read_text())
+        (condition,) = results["conditions"].values()
+        assert condition["metrics"]["success_rate"] == 0.0
+
+
+def test_search_is_deterministic_and_shrinks(tmp_path):
+    # The scripted parker cannot park within 3 s: every example fails (a timeout).
+    text = ADJACENT.read_text().replace("episode: {timeout: 120,", "episode: {timeout: 3,")
+    path = tmp_path / "short.yaml"
+    path.write_text(text)
+    spec = load_scenario(path)
+    runs = []
+    for _ in range(2):
+        falsifier = Falsifier(spec, victim="scripted", adversary="random")
+        runs.append(falsifier.search(max_examples=10, seed=3))
+    first, second = runs
+    assert [c.record.termination for c in first] == ["timeout"]
+    assert [(c.spec, c.run_seed) for c in first] == [(c.spec, c.run_seed) for c in second]
+    (case,) = first
+    # Shrunk to the simplest draw: the lowest target index, the first choices, the seed 0.
+    assert case.run_seed == 0
+    assert case.spec.target.index == 2 and case.spec.target.alignment == "front"
+    assert case.spec.adversaries[0].slot_offset == -1 and case.spec.adversaries[0].facing == "in"
+    assert case.spec.victim.distance == 10.0
+
+
+def test_cli_reports_no_failure_cleanly(tmp_path, capsys):
+    text = (REPO / "scenarios" / "nominal.yaml").read_text()
+    text = re.sub(r"^expect:.*\Z", "", text, flags=re.M | re.S)
+    text = text.replace("count: {randint: [0, 2]}", "count: 0").replace(
+        "index: {randint: [2, 7]}", "index: 4").replace(
+        "alignment: {choice: [front, rear]}", "alignment: front").replace(
+        "distance: {uniform: [10, 16]}", "distance: 12").replace(
+        "lateral: {uniform: [-1.0, 1.0]}", "lateral: 0").replace(
+        "heading: {uniform: [-10, 10]}", "heading: 0")
+    path = tmp_path / "easy.yaml"
+    path.write_text(text)
+    assert main(["falsify", str(path), "--victim", "scripted", "--max-examples", "3",
+                 "--out", str(tmp_path / "none")]) == 0
+    printed = capsys.readouterr().out
+    assert "1 episodes of" in printed and "0 minimal failing case(s)" in printed
+    assert not (tmp_path / "none").exists()
