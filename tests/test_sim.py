@@ -517,3 +517,22 @@ def test_in_block_area_inside_target_and_not_two_slots_away():
         assert not world.in_block_area(car_at(parked_pose(neighbour, "in"))), offset
     # Far down the aisle.
     assert not world.in_block_area(car_at(Pose(target.x_m - 3 * target.width_m, 0.0, 0.0)))
+
+
+@given(st.integers(0, 10_000), st.floats(-math.pi, math.pi), st.floats(-1.0, 1.0))
+@settings(max_examples=60, deadline=None)
+def test_world_sensor_fast_path_equals_the_reference_sensor(seed, heading, dx):
+    # World.victim_ranges (cached-axes matrix form) must equal RangeSensor.read on the same boxes.
+    world = World(sample_layout(ADJACENT_EXIT, seed))
+    world.victim.state.heading_rad = heading
+    world.victim.state.rear_x_m += dx
+    world.adversaries[0].state.heading_rad = -heading
+    fast = world.victim_ranges()
+    n_static = len(world._static_boxes)
+    centres, half, cos_sin = world._centres.copy(), world._half.copy(), world._cos_sin.copy()
+    ax, ay = world.adversaries[0].centre_xy()
+    centres[n_static] = (ax, ay)
+    cos_sin[n_static] = (math.cos(-heading), math.sin(-heading))
+    x, y = world.victim.centre_xy()
+    reference = world.sensor.read(x, y, heading, centres, half, cos_sin)
+    np.testing.assert_allclose(fast, reference, atol=1e-5)

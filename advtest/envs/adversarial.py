@@ -19,7 +19,13 @@ import gymnasium as gym
 import numpy as np
 
 from advtest.envs.core import ADVERSARY_FRAME, N_FRAMES, R_BLOCK, R_COLLISION, Match
-from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, action_space, victim_observation_space
+from advtest.envs.parking import (
+    ACTION_HIGH,
+    ACTION_LOW,
+    action_space,
+    checked_action,
+    victim_observation_space,
+)
 from advtest.envs.scenarios import ScenarioLike, layout_factory
 
 RewardMode = Literal["zero_sum", "safe"]
@@ -28,7 +34,8 @@ RewardMode = Literal["zero_sum", "safe"]
 def adversary_observation_space() -> gym.spaces.Box:
     """Stacked O_A frames: dist(V,tgt), dist(A,V) [/10 m], A's target-frame position [/10 m],
     cos/sin heading, longitudinal/lateral acceleration [/max brake], speed [/max], yaw rate
-    [rad/s], reverse gear."""
+    [rad/s], reverse gear.
+    """
     low = np.array([0, 0, -10, -10, -1, -1, -5, -5, -1, -5, 0], np.float32)
     high = np.array([10, 10, 10, 10, 1, 1, 5, 5, 1, 5, 1], np.float32)
     assert len(low) == ADVERSARY_FRAME
@@ -95,24 +102,21 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _observation(self) -> np.ndarray:
         assert self.match is not None
-        return np.clip(self.match.adversary_observation(0), self.observation_space.low,
-                       self.observation_space.high)
+        obs = self.match.adversary_observation(0)  # a fresh copy: clip in place
+        return np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One step of both cars: the victim acts on its own observation first."""
         if self.match is None:
             raise RuntimeError("call reset() before step()")
-        action = np.asarray(action, dtype=np.float32)
-        if action.shape != (4,) or not np.all(np.isfinite(action)):
-            raise ValueError(f"action must be 4 finite floats, got {action!r}")
+        adversary_action = checked_action(action)
         victim_obs = np.clip(self.match.victim_observation(), self._victim_space.low,
                              self._victim_space.high)
         victim_action, _ = self.victim.predict(victim_obs, deterministic=True)
         victim_action = np.clip(np.nan_to_num(np.asarray(victim_action, np.float32)),
                                 ACTION_LOW, ACTION_HIGH)
         others = [None] * (len(self.match.world.adversaries) - 1)
-        outcome = self.match.step(victim_action, [np.clip(action, ACTION_LOW, ACTION_HIGH),
-                                                  *others])
+        outcome = self.match.step(victim_action, [adversary_action, *others])
         reward = -outcome.victim_reward
         if self.reward_mode == "safe":
             reward += R_COLLISION * sum(outcome.adversary_collisions.values())

@@ -296,11 +296,13 @@ class Match:
         self.fault_description = description
 
     def _record_poses(self) -> None:
-        v = self.world.victim.centre_pose()
-        self.tally.victim_path.append([round(v.x_m, 3), round(v.y_m, 3), round(v.heading_rad, 4)])
+        # Raw floats here; ``trajectory()`` rounds once per kept pose.
+        v = self.world.victim
+        x, y = v.centre_xy()
+        self.tally.victim_path.append([x, y, v.state.heading_rad])
         for path, a in zip(self.tally.adversary_paths, self.world.adversaries, strict=True):
-            p = a.centre_pose()
-            path.append([round(p.x_m, 3), round(p.y_m, 3), round(p.heading_rad, 4)])
+            ax, ay = a.centre_xy()
+            path.append([ax, ay, a.state.heading_rad])
 
     def _update_distance(self) -> None:
         vx, vy = self.world.victim.centre_xy()
@@ -328,14 +330,13 @@ class Match:
 
     def trajectory(self) -> dict[str, Any]:
         """The decimated trajectory of the episode for its record."""
-
         stride = max(1, math.ceil(len(self.tally.victim_path) / MAX_TRAJECTORY_POSES))
 
         def decimate(path: list[list[float]]) -> list[list[float]]:
             kept = path[::stride]
             if (len(path) - 1) % stride:
                 kept.append(path[-1])  # always keep the final pose
-            return kept
+            return [[round(x, 3), round(y, 3), round(h, 4)] for x, y, h in kept]
 
         return {
             "dt_s": self.layout.episode.dt_s * stride,

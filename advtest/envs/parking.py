@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -30,6 +31,17 @@ def victim_observation_space() -> gym.spaces.Box:
     frame_high = np.array([10, 10, 1, 1, 1, 1, 1, 1] + [1] * (VICTIM_FRAME - 8), np.float32)
     return gym.spaces.Box(np.tile(frame_low, N_FRAMES), np.tile(frame_high, N_FRAMES),
                           dtype=np.float32)
+
+
+_LOW, _HIGH = ACTION_LOW.tolist(), ACTION_HIGH.tolist()
+
+
+def checked_action(action: np.ndarray) -> list[float]:
+    """An action as 4 floats clipped to the box; ValueError unless 4 finite numbers."""
+    values = np.asarray(action, dtype=np.float32).reshape(-1).tolist()
+    if len(values) != 4 or not all(map(math.isfinite, values)):
+        raise ValueError(f"action must be 4 finite floats, got {action!r}")
+    return [min(max(v, lo), hi) for v, lo, hi in zip(values, _LOW, _HIGH, strict=True)]
 
 
 class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -69,17 +81,14 @@ class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _observation(self) -> np.ndarray:
         assert self.match is not None
-        return np.clip(self.match.victim_observation(), self.observation_space.low,
-                       self.observation_space.high)
+        obs = self.match.victim_observation()  # a fresh copy: clip in place
+        return np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one action (clipped to the action box; non-finite values raise ValueError)."""
         if self.match is None:
             raise RuntimeError("call reset() before step()")
-        action = np.asarray(action, dtype=np.float32)
-        if action.shape != (4,) or not np.all(np.isfinite(action)):
-            raise ValueError(f"action must be 4 finite floats, got {action!r}")
-        outcome = self.match.step(np.clip(action, ACTION_LOW, ACTION_HIGH))
+        outcome = self.match.step(checked_action(action))
         return (
             self._observation(),
             outcome.victim_reward,

@@ -94,7 +94,14 @@ def play_lockstep(
         refill()
 
 
+_LOW, _HIGH = (ACTION_LOW - 1e-3).tolist(), (ACTION_HIGH + 1e-3).tolist()
+
+
 def _fault(action: np.ndarray, who: str) -> str | None:
+    if action.shape == (4,):  # fast path in plain Python: the common, healthy case
+        values = action.tolist()
+        if all(lo <= v <= hi for v, lo, hi in zip(values, _LOW, _HIGH, strict=True)):
+            return None  # (NaN fails every comparison, so it falls through)
     if action.shape != (4,):
         return f"{who} action has shape {action.shape}, expected (4,)"
     if not np.all(np.isfinite(action)):

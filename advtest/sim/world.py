@@ -21,7 +21,6 @@ from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
 
-
 #: Largest distance a car may travel in one physics step [m].
 MAX_TRAVEL_M = 0.25
 
@@ -143,10 +142,9 @@ class World:
             *zip(self.adversaries, self._adversary_bodies, strict=True),
         ):
             x, y = vehicle.centre_xy()
+            # Velocities stay zero (sensor shapes, no gravity): only the pose is set.
             body.position = (x, y)
             body.angle = vehicle.state.heading_rad
-            body.velocity = (0.0, 0.0)
-            body.angular_velocity = 0.0
 
     # -- stepping -------------------------------------------------------------------------
     def step(
@@ -178,24 +176,66 @@ class World:
 
     # -- queries --------------------------------------------------------------------------
     def victim_ranges(self) -> np.ndarray:
-        """The victim's range-sensor reading (metres), against walls, parked cars, adversaries."""
-        n_static = len(self._static_boxes)
+        """The victim's range-sensor reading (metres), against walls, parked cars, adversaries.
+
+        Same result as ``RangeSensor.read`` over the scene's boxes, computed as two small
+        matrix products over cached box axes (only the adversaries' rows change per step).
+        """
+        axes, axis_dot_centre, half, base = self._sensor_axes()
+        n_static, n_boxes = len(self._static_boxes), len(self._centres)
         for j, adversary in enumerate(self.adversaries):
             x, y = adversary.centre_xy()
-            h = adversary.state.heading_rad
-            self._centres[n_static + j] = (x, y)
-            self._cos_sin[n_static + j] = (math.cos(h), math.sin(h))
+            c, s = math.cos(adversary.state.heading_rad), math.sin(adversary.state.heading_rad)
+            k, m = n_static + j, n_boxes + n_static + j
+            axes[k, 0], axes[k, 1], axes[m, 0], axes[m, 1] = c, s, -s, c
+            axis_dot_centre[k], axis_dot_centre[m] = c * x + s * y, -s * x + c * y
+        if n_boxes == 0:
+            return np.full(self.sensor.n_rays, self.sensor.max_range_m, dtype=np.float32)
         x, y = self.victim.centre_xy()
-        return self.sensor.read(
-            x, y, self.victim.state.heading_rad, self._centres, self._half, self._cos_sin
-        )
+        c, s = math.cos(self.victim.state.heading_rad), math.sin(self.victim.state.heading_rad)
+        d = axes @ (base @ np.array(((c, s), (-s, c)))).T  # (2B, R) ray directions per axis
+        o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
+        flat = np.abs(d) < 1e-12
+        any_flat = bool(flat.any())
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = 1.0 / (np.where(flat, 1e-12, d) if any_flat else d)
+            t1 = (-half - o)[:, None] * inv
+            t2 = (half - o)[:, None] * inv
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+        if any_flat:
+            # An axis-parallel ray crosses that slab always (origin inside it) or never.
+            inside = np.broadcast_to((np.abs(o) <= half)[:, None], d.shape)
+            lo[flat] = np.where(inside[flat], -np.inf, np.inf)
+            hi[flat] = np.inf
+        t_near = lo.reshape(2, n_boxes, -1).max(axis=0)
+        t_far = hi.reshape(2, n_boxes, -1).min(axis=0)
+        t_hit = np.maximum(t_near, 0.0)
+        hit = (t_far >= t_hit) & (t_near < np.inf)
+        dist = np.where(hit, t_hit, np.inf).min(axis=0)
+        return np.minimum(dist, self.sensor.max_range_m).astype(np.float32)
+
+    def _sensor_axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        cache = getattr(self, "_axes_cache", None)
+        if cache is None:
+            n = len(self._centres)
+            axes = np.empty((2 * n, 2))
+            axes[:n] = self._cos_sin
+            axes[n:, 0], axes[n:, 1] = -self._cos_sin[:, 1], self._cos_sin[:, 0]
+            axis_dot_centre = (axes * np.concatenate((self._centres, self._centres))).sum(axis=1)
+            half = np.concatenate((self._half[:, 0], self._half[:, 1]))
+            angles = self.sensor._angles
+            base = np.stack((np.cos(angles), np.sin(angles)), axis=1)
+            cache = self._axes_cache = (axes, axis_dot_centre, half, base)
+        return cache
 
     def in_block_area(self, vehicle: Vehicle) -> bool:
         """Whether any part of ``vehicle``'s footprint lies inside Ar_tgt (the blocking area)."""
-        pose = vehicle.centre_pose()
-        box = Box(pose.x_m, pose.y_m, vehicle.params.length_m, vehicle.params.width_m,
-                  pose.heading_rad)
-        return boxes_overlap(box, self.layout.block_area)
+        x, y = vehicle.centre_xy()
+        b = self.layout.block_area
+        return _rects_overlap(
+            (x, y, vehicle.state.heading_rad, vehicle.params.length_m, vehicle.params.width_m),
+            (b.x_m, b.y_m, b.heading_rad, b.length_m, b.width_m),
+        )
 
     def victim_pose(self) -> Pose:
         """The victim's centre pose."""
@@ -206,6 +246,26 @@ def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, 
     if action is None or len(action) == 0:
         return 0.0, 1.0, 0.0, False
     return float(action[0]), float(action[1]), float(action[2]), bool(action[3] > 0.5)
+
+
+def _corners(x: float, y: float, h: float, length: float, width: float) -> list[tuple[float, float]]:
+    c, s = math.cos(h), math.sin(h)
+    hl, hw = length / 2.0, width / 2.0
+    return [(x + c * dx - s * dy, y + s * dx + c * dy)
+            for dx, dy in ((-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw))]
+
+
+def _rects_overlap(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+    """Separating-axis test on (x, y, heading, length, width) tuples, in plain Python."""
+    ca, cb = _corners(*a), _corners(*b)
+    for heading in (a[2], b[2]):
+        c, s = math.cos(heading), math.sin(heading)
+        for ax, ay in ((c, s), (-s, c)):
+            pa = [px * ax + py * ay for px, py in ca]
+            pb = [px * ax + py * ay for px, py in cb]
+            if max(pa) < min(pb) or max(pb) < min(pa):
+                return False
+    return True
 
 
 def boxes_overlap(a: Box, b: Box) -> bool:
