@@ -407,6 +407,64 @@ def machine() -> dict[str, Any]:
     }
 
 
+def _timed_run(adversary: str, episodes: int, workers: int, seed: int = 0) -> tuple[float, int]:
+    """Wall seconds and simulated steps of one ``advtest run`` through the runner."""
+    import tempfile
+
+    from advtest.harness.runner import RunSpec, execute
+
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        outcome = execute(RunSpec(ADVERSARY_SCENARIO, "victim", adversary, episodes, seed),
+                          Path(tmp), workers=workers, progress=False)
+        wall = time.perf_counter() - start
+    return wall, sum(r.steps for r in outcome.records)
+
+
+def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
+    """Closed-loop ``advtest run`` (victim vs zero-sum adversary): throughput and scaling.
+
+    Wall-clock figures (several processes): the ratio to highway-env is against its wall rate
+    measured in the same invocation.
+    """
+    import tempfile
+
+    from advtest.agents.policies import shipped_policy_path
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.envs.parking import action_space
+
+    if not shipped_policy_path("victim").exists():
+        return [Figure("run_2w", None, "sim steps/s", note="skipped: no shipped victim")]
+    keep = None
+    adversary, label = "zero-sum", "shipped zero-sum adversary"
+    if not shipped_policy_path("zero-sum").exists():
+        keep = tempfile.TemporaryDirectory()
+        path = Path(keep.name) / "stand_in.zip"
+        stand_in_ppo(adversary_observation_space(), action_space()).save(str(path))
+        adversary, label = str(path), "random-init PPO stand-in adversary"
+    small, large = (32, 128) if quick else (250, 1000)
+    figures = []
+    wall2, steps2 = _timed_run(adversary, large, 2)
+    rate2 = steps2 / wall2
+    ratio = rate2 / highway_rate if highway_rate else None
+    figures.append(Figure("run_2w", rate2, "sim steps/s", ratio=ratio, ratio_wall=ratio,
+                          ratio_to="highway" if ratio else None, target=20.0,
+                          note=f"advtest run {ADVERSARY_SCENARIO}, {large} episodes, 2 workers, "
+                               f"{label}; wall {wall2:.1f} s"))
+    wall1, steps1 = _timed_run(adversary, large, 1)
+    figures.append(Figure("run_1w", steps1 / wall1, "sim steps/s", ratio=wall1 / wall2,
+                          ratio_to="(1w/2w wall time)",
+                          note=f"same run, 1 worker; wall {wall1:.1f} s"))
+    walls, stepss = _timed_run(adversary, small, 2)
+    figures.append(Figure("run_small", stepss / walls, "sim steps/s",
+                          ratio=(wall2 / walls) / (large / small),
+                          ratio_to=f"(wall per episode {large} vs {small})",
+                          note=f"{small} episodes, 2 workers; wall {walls:.1f} s (1.0 = linear)"))
+    if keep is not None:
+        keep.cleanup()
+    return figures
+
+
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     """Run every figure; ``quick`` shortens each (for CI smoke runs: noisier).
 
@@ -420,6 +478,8 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     start = time.perf_counter()
     figures = [*bench_envs(rounds, chunk_s), *bench_lockstep(rounds, chunk_s)]
     figures.append(bench_ppo(4096 if quick else 8192))
+    highway = next((f for f in figures if f.name == "highway"), None)
+    figures.extend(bench_runs(highway.rate if highway else None, quick))
     return {
         "quick": quick,
         "machine": machine(),

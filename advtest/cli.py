@@ -140,9 +140,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         from advtest.harness.runner import RunError
         from advtest.scenario.errors import ScenarioError
 
-        if isinstance(exc, ScenarioError | PolicyError | RunError | FileNotFoundError
-                      | ValueError):
-            print(f"advtest: {exc}" if not isinstance(exc, ScenarioError) else str(exc),
+        # OSError, not only FileNotFoundError: an unwritable --out (a path under a file, a
+        # read-only folder) is invalid input too, not a crash.
+        if isinstance(exc, ScenarioError | PolicyError | RunError | OSError | ValueError):
+            # One line per error (a ScenarioError: one line per located problem); wrapped
+            # library messages (torch's load_state_dict) may span several.
+            one_line = " ".join(str(exc).split())
+            print(f"advtest: {one_line}" if not isinstance(exc, ScenarioError) else str(exc),
                   file=sys.stderr)
             return 1
         raise
