@@ -134,7 +134,9 @@ def _load_weights_only(path: Path, entry: dict[str, Any], observation_space: Any
     try:
         model.policy.load_state_dict(state)
     except (RuntimeError, TypeError, AttributeError) as exc:
-        raise PolicyError(f"{path}: weights do not fit the manifest's architecture: {exc}") from None
+        detail = " ".join(str(exc).split())[:300]
+        raise PolicyError(f"{path}: weights do not fit the manifest's architecture: {detail}"
+                          ) from None
     return model
 
 
