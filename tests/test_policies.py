@@ -247,8 +247,9 @@ def test_matching_sha_with_pickled_code_is_still_not_unpickled(
 
 def test_manifest_architecture_mismatch_is_a_policy_error(shipped: Path) -> None:
     _write_manifest(shipped, sha256_of(shipped / "victim.zip"), net_arch=[16, 16])
-    with pytest.raises(PolicyError, match="do not fit the manifest's architecture"):
+    with pytest.raises(PolicyError, match="do not fit the manifest's architecture") as info:
         load_policy("victim", victim_observation_space(), action_space())
+    assert "\n" not in str(info.value)
 
 
 def test_missing_shipped_policy_names_the_train_command(shipped: Path) -> None:
