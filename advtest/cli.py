@@ -184,19 +184,18 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "study":
         from advtest.harness.study import study_command
 
-        results = study_command(
+        study_results = study_command(
             victim=args.victim, episodes=args.episodes, seed=args.seed,
             workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
             resume=args.resume, address=args.address, progress=not args.no_progress,
             notes=args.notes)
-        if results is None:
+        if study_results is None:
             return 1
-        _print_summary(results, args.out)
+        _print_summary(study_results, args.out)
         return 0
     if args.command == "report":
-        from advtest.report.build import rebuild_reports
-
         from advtest.harness.study import command_line
+        from advtest.report.build import rebuild_reports
 
         out = args.out or args.dirs[0]
         path = rebuild_reports(list(args.dirs), out, args.baseline, command=command_line())

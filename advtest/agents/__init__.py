@@ -1,0 +1,1 @@
+"""Policies: loading (SB3 zips + manifest), the predict protocol, scripted and random agents."""

@@ -32,9 +32,11 @@ RewardMode = Literal["zero_sum", "safe"]
 
 
 def adversary_observation_space() -> gym.spaces.Box:
-    """Stacked O_A frames: dist(V,tgt), dist(A,V) [/10 m], A's target-frame position [/10 m],
-    cos/sin heading, longitudinal/lateral acceleration [/max brake], speed [/max], yaw rate
-    [rad/s], reverse gear.
+    """Stacked O_A frames (paper eq. 1), each scaled to about [-1, 1].
+
+    Frame: dist(V, tgt), dist(A, V) [/10 m]; A's target-frame position [/10 m]; cos/sin of
+    its heading; longitudinal/lateral acceleration [/max brake]; speed [/max]; yaw rate
+    [rad/s]; reverse gear.
     """
     low = np.array([0, 0, -10, -10, -1, -1, -5, -5, -1, -5, 0], np.float32)
     high = np.array([10, 10, 10, 10, 1, 1, 5, 5, 1, 5, 1], np.float32)
@@ -82,8 +84,8 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
             victim = load_policy(victim, victim_observation_space(), action_space()).predictor
         self.victim = victim
         self.reward_mode = reward_mode
-        self.observation_space = adversary_observation_space()
-        self.action_space = action_space()
+        self.observation_space: gym.spaces.Box = adversary_observation_space()
+        self.action_space: gym.spaces.Box = action_space()
         self._victim_space = victim_observation_space()
         self.match: Match | None = None
 
@@ -115,7 +117,7 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
         victim_action, _ = self.victim.predict(victim_obs, deterministic=True)
         victim_action = np.clip(np.nan_to_num(np.asarray(victim_action, np.float32)),
                                 ACTION_LOW, ACTION_HIGH)
-        others = [None] * (len(self.match.world.adversaries) - 1)
+        others: list[None] = [None] * (len(self.match.world.adversaries) - 1)
         outcome = self.match.step(victim_action, [adversary_action, *others])
         reward = -outcome.victim_reward
         if self.reward_mode == "safe":

@@ -24,6 +24,7 @@ collision              -10 when the victim touches anything (terminates)
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -226,7 +227,9 @@ class Match:
 
     # -- stepping --------------------------------------------------------------------------
     def step(
-        self, victim_action: np.ndarray | None, adversary_actions: list[np.ndarray] | tuple = ()
+        self,
+        victim_action: Sequence[float] | np.ndarray | None,
+        adversary_actions: Sequence[Sequence[float] | np.ndarray | None] = (),
     ) -> StepOutcome:
         """Advance one control step and update observations, reward and tallies."""
         if self.done:

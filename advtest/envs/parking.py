@@ -60,8 +60,8 @@ class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def __init__(self, scenario: ScenarioLike = "nominal") -> None:
         self._factory, self.scenario_name = layout_factory(scenario)
-        self.observation_space = victim_observation_space()
-        self.action_space = action_space()
+        self.observation_space: gym.spaces.Box = victim_observation_space()
+        self.action_space: gym.spaces.Box = action_space()
         self.match: Match | None = None
 
     def reset(

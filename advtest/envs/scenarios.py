@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Union
-
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout
 from advtest.scenario.spec import ScenarioSpec
 
 LayoutFactory = Callable[[int], Layout]
-ScenarioLike = Union[str, Path, ScenarioSpec, LayoutFactory]
+ScenarioLike = str | Path | ScenarioSpec | LayoutFactory
 
 
 def layout_factory(scenario: ScenarioLike) -> tuple[LayoutFactory, str]:

@@ -1,0 +1,1 @@
+"""Episode runner, lockstep loop, parallel backends, JSONL records, run/study orchestration."""

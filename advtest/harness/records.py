@@ -42,13 +42,15 @@ class EpisodeRecord:
         reverse_changes: Number of gear changes of the victim (forward<->reverse).
         adversary_collisions: Contact-begin events of the adversaries by party
             (``victim``, ``environment``, ``wall``).
-        victim_hit: What the victim collided with (``adversary``, ``environment``, ``wall``) or None.
+        victim_hit: What the victim collided with (``adversary``, ``environment``, ``wall``),
+            or None.
         block_time_steps: Steps with an adversary inside the blocking area Ar_tgt.
         min_distance_av_m: Minimum centre distance between an adversary and the victim, None if
             there is no adversary.
         fault: Description of a policy fault (NaN/inf/out-of-range action), else None.
         trajectory: ``{"dt_s": float, "victim": [[x, y, heading], ...],
-            "adversaries": [[[x, y, heading], ...], ...]}``, decimated to at most a few hundred poses.
+            "adversaries": [[[x, y, heading], ...], ...]}``, decimated to at most a few
+            hundred poses.
         layout: ``Layout.to_dict()`` of the episode's scene.
     """
 

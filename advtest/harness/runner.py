@@ -101,9 +101,8 @@ def _init_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
     import torch
 
     torch.set_num_threads(1)
-    from advtest.scenario.loader import load_scenario
-
     from advtest.paths import resolve_scenario
+    from advtest.scenario.loader import load_scenario
 
     _WORKER["spec"] = spec
     _WORKER["scenario"] = load_scenario(resolve_scenario(spec.scenario))
@@ -236,9 +235,8 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
     """
     from tqdm.auto import tqdm
 
-    from advtest.scenario.loader import load_scenario
-
     from advtest.paths import resolve_scenario
+    from advtest.scenario.loader import load_scenario
 
     scenario = load_scenario(resolve_scenario(spec.scenario))  # ScenarioError: located, clean
     policies = load_run_policies(spec, predictors)  # PolicyError before any episode runs

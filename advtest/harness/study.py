@@ -28,7 +28,7 @@ def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, A
     block = {
         "advtest_version": __version__,
         "git_commit": git_commit(),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "command": command,
         "python": platform.python_version(),
         "machine": f"{platform.machine()} {platform.system()}, {_cores()} cores",
@@ -174,10 +174,11 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
                           address=address, progress=progress, label=name)
         conditions[name] = condition_entry(outcome)
         records[name] = outcome.records
-    notes_text = None
+    notes_text: str | None = None
     if skipped:
         notes_text = "Conditions not run because their shipped policy is missing: " + ", ".join(
             f"`{m.condition}` ({m.path.name})" for m in skipped.values()) + "."
+    combined: str | None
     if notes is not None:
         text = Path(notes).read_text(encoding="utf-8")
         combined = (notes_text + "\n\n" if notes_text else "") + text

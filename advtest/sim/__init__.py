@@ -1,0 +1,1 @@
+"""Simulation: kinematic bicycle vehicles, the pymunk world and collision categories, sensors."""

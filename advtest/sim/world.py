@@ -150,7 +150,7 @@ class World:
     def step(
         self,
         victim_action: Sequence[float] | np.ndarray | None,
-        adversary_actions: Sequence[Sequence[float] | np.ndarray] = (),
+        adversary_actions: Sequence[Sequence[float] | np.ndarray | None] = (),
     ) -> list[tuple[Category, Category]]:
         """Advance one control period; returns the contacts that began during it.
 
@@ -248,7 +248,8 @@ def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, 
     return float(action[0]), float(action[1]), float(action[2]), bool(action[3] > 0.5)
 
 
-def _corners(x: float, y: float, h: float, length: float, width: float) -> list[tuple[float, float]]:
+def _corners(x: float, y: float, h: float, length: float,
+             width: float) -> list[tuple[float, float]]:
     c, s = math.cos(h), math.sin(h)
     hl, hw = length / 2.0, width / 2.0
     return [(x + c * dx - s * dy, y + s * dx + c * dy)

@@ -1,0 +1,1 @@
+"""Training: victim (BC + DAgger + PPO), adversaries (PPO), hardening; manifest entries."""
