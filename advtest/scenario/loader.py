@@ -219,7 +219,7 @@ def _problems_from_validation(exc: ValidationError, data: Any, filename: str) ->
 
 
 def _one_line(text: str) -> str:
-    """``text`` with newlines and other non-printable characters escaped (``\\n``)."""
+    r"""``text`` with newlines and other non-printable characters escaped (``\n``)."""
     return text if text.isprintable() else repr(text)[1:-1]
 
 
