@@ -13,7 +13,10 @@ timeout, policy fault) to a minimal example.
 
 For every minimal failing case the fixed scenario is written to ``OUT/<name>-falsified-<k>.yaml``,
 validated, replayed with the runner to confirm the failure, and its replay command printed. The
-search is deterministic for a ``--seed`` (``hypothesis.seed``, no example database).
+search is deterministic for a ``--seed`` (``hypothesis.seed``, no example database) and a given
+advtest version: Hypothesis also mixes literal constants of the imported local modules into its
+draws, so editing the code (or calling ``falsify_command`` inside a larger Python session) can
+change which examples a seed explores. Whatever it finds always reproduces.
 """
 
 from __future__ import annotations

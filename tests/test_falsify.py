@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import re
 import shlex
+import subprocess
+import sys
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
@@ -39,26 +41,50 @@ def test_fixed_scenarios_stay_within_the_distributions(spec):
     assert parked.offset == -adversary.slot_offset  # within 1, the other neighbour
 
 
-def test_finds_a_reproducing_failure_of_the_scripted_parker(tmp_path, capsys):
-    out = tmp_path / "found"
-    status = falsify_command(str(ADJACENT), adversary="random", victim="scripted",
-                             max_examples=60, seed=1, out=out)
-    printed = capsys.readouterr().out
-    assert status == 0, printed
+def _check_written(out: Path, printed: str, tmp_path: Path) -> None:
     written = sorted(out.glob("*.yaml"))
     assert written, printed
-    assert "reproduced" in printed
+    assert "DID NOT REPRODUCE" not in printed and "reproduced" in printed
     commands = re.findall(r"^\s+(advtest run .* --episodes 1 --seed \d+)$", printed, re.M)
     assert len(commands) == len(written)
     for path, command in zip(written, commands, strict=True):
         assert _no_distributions(path)
         load_scenario(path)  # valid
-        # The printed command, run through the CLI, fails the same episode.
-        argv = shlex.split(command)[1:] + ["--out", str(tmp_path / f"replay-{path.stem}")]
-        assert main(argv) == 0
-        results = json.loads((tmp_path / f"replay-{path.stem}" / "results.json").read_text())
+        # The printed command, run through the CLI, fails the same way.
+        replay = tmp_path / f"replay-{path.stem}"
+        assert main(shlex.split(command)[1:] + ["--out", str(replay)]) == 0
+        results = json.loads((replay / "results.json").read_text())
         (condition,) = results["conditions"].values()
         assert condition["metrics"]["success_rate"] == 0.0
+
+
+def test_finds_a_reproducing_failure_of_the_scripted_parker(tmp_path, capsys):
+    # adjacent_exit with the victim starting near the north edge of the aisle, close to the
+    # target: the scripted parker fails about one episode in five there against a random
+    # adversary (about one in twenty over the whole scenario).
+    text = ADJACENT.read_text().replace(
+        "lateral: {uniform: [-1.0, 1.0]}", "lateral: {uniform: [0.7, 1.0]}").replace(
+        "distance: {uniform: [10, 16]}", "distance: {uniform: [10, 12]}")
+    path = tmp_path / "adjacent_exit_north.yaml"
+    path.write_text(text)
+    out = tmp_path / "found"
+    status = falsify_command(str(path), adversary="random", victim="scripted",
+                             max_examples=40, seed=0, out=out)
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    _check_written(out, printed, tmp_path)
+
+
+def test_cli_finds_a_failure_in_adjacent_exit(tmp_path):
+    # A fresh process: Hypothesis mixes constants of the imported local modules into its
+    # draws, so a search is reproducible per process setup, not inside an arbitrary test run.
+    out = tmp_path / "found"
+    proc = subprocess.run(
+        [sys.executable, "-m", "advtest.cli", "falsify", str(ADJACENT), "--victim", "scripted",
+         "--adversary", "random", "--max-examples", "100", "--seed", "1", "--out", str(out)],
+        capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    _check_written(out, proc.stdout, tmp_path)
 
 
 def test_search_is_deterministic_and_shrinks(tmp_path):

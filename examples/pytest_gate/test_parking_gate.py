@@ -15,12 +15,14 @@ import pytest
 
 
 def test_parks_in_the_training_lot(advtest):
+    """The paper's training condition: no adversary, 0-2 parked neighbours."""
     result = advtest.run("nominal")  # a shipped scenario stem, or a path to a YAML file
     result.expect("success_rate", ">=", 0.9)
     result.expect("victim_collision_rate", "<=", 0.05)
 
 
 def test_random_neighbour(advtest):
+    """The neighbour pulls out at random; also compared with the stored baseline."""
     result = advtest.run("adjacent_exit", adversary="random")
     result.expect("success_rate", ">=", 0.85)
     result.expect("alignment_error_deg", "<=", 15.0)
@@ -29,4 +31,5 @@ def test_random_neighbour(advtest):
 
 @pytest.mark.advtest(seed=1)  # defaults for this test's runs: victim=, episodes=, seed=
 def test_another_seed_agrees(advtest):
+    """Another seed, a stricter confidence."""
     advtest.run("nominal").expect("success_rate", ">=", 0.9, confidence=0.99)
