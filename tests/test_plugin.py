@@ -317,8 +317,8 @@ def test_baselines_create_compare_regress_and_regen(pytester):
     worse.assert_outcomes(failed=1)
     out = worse.stdout.str()
     assert "advtest baseline regression in success_rate" in out
-    assert re.search(r"success_rate\s+1\.000\s+0\.000\s+-1\.000\s+\S+\s+two-proportion z\s+REGRESSION",
-                     out), out
+    assert re.search(r"success_rate\s+1\.000\s+0\.000\s+-1\.000\s+\S+\s+"
+                     r"two-proportion z\s+REGRESSION", out), out
     assert "-  success_rate: {value: 1.0, ci95: [0.8" in out
     assert "+  success_rate: {value: 0.0, ci95: [0.0, 0.1" in out
     assert obtained.exists()
