@@ -52,8 +52,10 @@ FAULT_EPISODES = CHUNK + 4
 @pytest.fixture(scope="module")
 def scripted_reference(short: Path, tmp_path_factory: pytest.TempPathFactory) -> list[Any]:
     out = tmp_path_factory.mktemp("reference")
-    return execute(RunSpec(str(short), "scripted", "random", FAULT_EPISODES, seed=5), out,
-                   workers=1, progress=False).records
+    execute(RunSpec(str(short), "scripted", "random", FAULT_EPISODES, seed=5), out,
+            workers=1, progress=False)
+    # From disk: in memory, the runner keeps trajectories of only the first few records.
+    return read_records(out / "episodes.jsonl")
 
 
 def _lines(path: Path) -> list[str]:

@@ -139,3 +139,15 @@ def test_study_without_victim_says_what_is_missing(tmp_path: Path, capsys) -> No
     assert "victim policy is missing" in err and str(missing) in err
     assert "advtest train victim" in err
     assert not (tmp_path / "study" / "results.json").exists()
+
+
+def test_memory_keeps_only_a_few_trajectories(tmp_path: Path) -> None:
+    from advtest.harness.runner import KEEP_TRAJECTORIES
+
+    outcome = execute(RunSpec(NOM, "scripted", "none", episodes=3 * CHUNK, seed=1), tmp_path,
+                      progress=False)
+    with_trajectory = [r for r in outcome.records if r.trajectory]
+    assert len(with_trajectory) <= 2 * KEEP_TRAJECTORIES
+    assert outcome.records[0].trajectory  # the first ones, which reports draw, are kept
+    on_disk = read_records(tmp_path / "episodes.jsonl")
+    assert all(r.trajectory and r.layout for r in on_disk)  # the file keeps everything

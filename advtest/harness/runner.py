@@ -259,7 +259,8 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
     resumed_from = len(done)
     first_chunk = (resumed_from // CHUNK) * CHUNK
     chunks = [c for c in spec.chunks() if c >= first_chunk]
-    records = list(done)
+    kept = {"success": 0, "failure": 0}
+    records = [_slim(r, kept) for r in done]
     bar = tqdm(total=spec.episodes, initial=resumed_from, desc=label or spec.adversary,
                unit="ep", disable=not progress, dynamic_ncols=True)
     successes = sum(r.success for r in records)
@@ -272,7 +273,7 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
                     continue  # replayed part of a resumed chunk: already on disk
                 handle.write(record.to_json() + "\n")
                 handle.flush()
-                records.append(record)
+                records.append(_slim(record, kept))
                 successes += record.success
                 bar.update(1)
                 bar.set_postfix(success=f"{successes / len(records):.1%}")
@@ -285,6 +286,22 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
                       None if spec.victim in given else _sha(spec.victim),
                       None if spec.adversary in given else _sha(spec.adversary),
                       scenario_sha, resumed_from)
+
+
+#: Per outcome (success / failure), how many records keep their trajectory and scene in
+#: memory: reports draw the first ones by index; the file on disk always keeps everything.
+KEEP_TRAJECTORIES = 8
+
+
+def _slim(record: EpisodeRecord, kept: dict[str, int]) -> EpisodeRecord:
+    """Drop the trajectory and scene of records past the first few of each outcome (bounded
+    memory over long runs: about 0.1 MB per episode otherwise)."""
+    key = "success" if record.success else "failure"
+    if kept[key] < KEEP_TRAJECTORIES:
+        kept[key] += 1
+        return record
+    record.trajectory, record.layout = {}, {}
+    return record
 
 
 def _sha(kind: str) -> str | None:
