@@ -12,7 +12,7 @@ ppo:
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   log_std_init: -0.5
   checkpoint_every: 50000
 eval:

@@ -15,7 +15,7 @@ bc:
   learning_rate: 0.001
   value_epochs: 10
 ppo:
-  total_timesteps: 600000
+  total_timesteps: 200000
   learning_rate: 0.00005
   n_steps: 1024
   batch_size: 512
