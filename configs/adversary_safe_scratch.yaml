@@ -4,7 +4,7 @@ seed: 13
 n_envs: 4
 net_arch: [128, 128]
 ppo:
-  total_timesteps: 1000000
+  total_timesteps: 600000
   learning_rate: 0.0003
   n_steps: 1024
   batch_size: 512
@@ -12,7 +12,7 @@ ppo:
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   log_std_init: -0.5
   checkpoint_every: 50000
 eval:

@@ -18,6 +18,14 @@ STUDY_CONDITIONS: dict[str, tuple[str, str]] = {
     "zero-sum": ("adjacent_exit", "zero-sum"),
     "safe": ("adjacent_exit", "safe"),
 }
+#: Beyond the paper: the hardened victim (policies/victim_hardened.zip) in the same conditions,
+#: run when it is shipped and the study uses the default victim.
+HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
+    "hardened-training": ("nominal", "none"),
+    "hardened-random": ("adjacent_exit", "random"),
+    "hardened-zero-sum": ("adjacent_exit", "zero-sum"),
+    "hardened-safe": ("adjacent_exit", "safe"),
+}
 
 
 def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -166,11 +174,19 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
               f"--out {m.path})", file=sys.stderr)
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
-    for name, (scenario, adversary) in STUDY_CONDITIONS.items():
-        if name in skipped:
+    from advtest.agents.policies import shipped_policy_path
+
+    plan = [(name, scenario, adversary, victim)
+            for name, (scenario, adversary) in STUDY_CONDITIONS.items()]
+    if victim == "victim" and shipped_policy_path("victim_hardened").exists():
+        plan += [(name, scenario, adversary, "victim_hardened")
+                 for name, (scenario, adversary) in HARDENED_CONDITIONS.items()]
+    for name, scenario, adversary, condition_victim in plan:
+        if name in skipped or name.removeprefix("hardened-") in skipped:
             continue
-        spec = RunSpec(scenario, victim, adversary, episodes, seed)
-        outcome = execute(spec, out / name, workers=workers, backend=backend, resume=resume,
+        spec = RunSpec(scenario, condition_victim, adversary, episodes, seed)
+        folder = name
+        outcome = execute(spec, out / folder, workers=workers, backend=backend, resume=resume,
                           address=address, progress=progress, label=name)
         conditions[name] = condition_entry(outcome)
         records[name] = outcome.records
