@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from advtest.harness.lockstep import play_lockstep
+from advtest.train.common import ppo_hyperparameters
 from advtest.harness.seeding import episode_seed
 
 
@@ -90,9 +91,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
     ckpt = work / "last.zip"
     arch = list(cfg["net_arch"])
-    hyper = dict(learning_rate=p["learning_rate"], n_steps=p["n_steps"],
-                 batch_size=p["batch_size"], n_epochs=p["n_epochs"], gamma=p["gamma"],
-                 gae_lambda=p["gae_lambda"], clip_range=p["clip_range"], ent_coef=p["ent_coef"])
+    hyper = ppo_hyperparameters(p)
     if ckpt.exists():
         model = PPO.load(str(ckpt), env=vec, device="cpu")
     elif init is not None:

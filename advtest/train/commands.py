@@ -10,10 +10,9 @@ from advtest.envs import PARKING_ID
 def train_victim_command(config: Path, out: Path, init: Path | None = None,
                          progress: bool = True) -> int:
     """Train (or resume) the victim, save it to ``out`` and write its manifest entry."""
+    from advtest.train.curves import DEFAULT_OUT
     from advtest.train.manifest import write_manifest_entry
     from advtest.train.victim import train_victim
-
-    from advtest.train.curves import DEFAULT_OUT
 
     summary = train_victim(config, out, init=init, progress=progress)
     work_curve = Path(summary["curve"])
@@ -42,9 +41,8 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     """Train (or resume) an adversary, save it to ``out`` and write its manifest entry."""
     from advtest.envs import ADVERSARIAL_ID
     from advtest.train.adversary import train_adversary
-    from advtest.train.manifest import write_manifest_entry
-
     from advtest.train.curves import DEFAULT_OUT
+    from advtest.train.manifest import write_manifest_entry
 
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)

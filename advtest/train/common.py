@@ -26,3 +26,13 @@ class _SpacesOnly(gym.Env[np.ndarray, np.ndarray]):
 def dummy_env(observation_space: Any, action_space: Any) -> gym.Env[np.ndarray, np.ndarray]:
     """A spaces-only env for building or loading a policy."""
     return _SpacesOnly(observation_space, action_space)
+
+
+#: The PPO settings read from a config's ``ppo`` section (SB3 constructor / load overrides).
+PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
+            "clip_range", "ent_coef")
+
+
+def ppo_hyperparameters(ppo_section: dict[str, Any]) -> dict[str, Any]:
+    """The SB3 PPO keyword arguments of a config's ``ppo`` section (KeyError names a gap)."""
+    return {key: ppo_section[key] for key in PPO_KEYS}

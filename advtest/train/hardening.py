@@ -25,6 +25,7 @@ import yaml
 from advtest.envs.core import Match
 from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv
 from advtest.envs.scenarios import layout_factory
+from advtest.train.common import ppo_hyperparameters
 
 DEFAULT_CONFIG = Path("configs/hardening.yaml")
 NOMINAL_FLOOR = 0.95
@@ -150,9 +151,7 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     vec = make_vec_env(HardeningEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
                        env_kwargs={"mix": mix},
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
-    hyper = dict(learning_rate=p["learning_rate"], n_steps=p["n_steps"],
-                 batch_size=p["batch_size"], n_epochs=p["n_epochs"], gamma=p["gamma"],
-                 gae_lambda=p["gae_lambda"], clip_range=p["clip_range"], ent_coef=p["ent_coef"])
+    hyper = ppo_hyperparameters(p)
     ckpt = work / "last.zip"
     model = PPO.load(str(ckpt if ckpt.exists() else init), env=vec, device="cpu",
                      custom_objects=hyper)

@@ -42,7 +42,7 @@ def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
         "stable_baselines3": str(stable_baselines3.__version__),
         "torch": str(torch.__version__),
         "commit": git_commit(),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         **entry,
     }
     data["policies"][policy.name] = full
