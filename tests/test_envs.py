@@ -20,7 +20,7 @@ import advtest.envs.core
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
 from advtest.envs.adversarial import AdversarialParkingEnv
-from advtest.envs.core import R_BLOCK, R_COLLISION
+from advtest.envs.core import COLLISION_REWARD, R_BLOCK, R_COLLISION, SUCCESS_REWARD
 from advtest.envs.parking import ParkingEnv
 from advtest.scenario import load_scenario, sample_layout
 from advtest.scenario.layout import Layout, Pose
@@ -181,7 +181,7 @@ def test_victim_collision_terminates(changes, party):
     assert info["collision_party"] == party
     assert info["termination"] == "victim_collision"
     assert info["is_success"] is False
-    assert reward < -9.0
+    assert reward < -0.9  # the collision term (-1) dominates the step
     env.close()
 
 
@@ -310,3 +310,12 @@ def test_parking_env_direct_construction_matches_make():
     a, _ = direct.reset(seed=4)
     b, _ = made.reset(seed=4)
     assert np.array_equal(a, b)
+
+
+def test_reward_scale_makes_the_papers_safety_terms_meaningful():
+    # One success is +1 and a victim collision -1: the paper's R_r = -1 per adversary collision
+    # cancels what ramming the victim earns a zero-sum adversary, and 20 blocking steps at
+    # R_s = -0.05 cost as much as one success.
+    assert SUCCESS_REWARD == 1.0 and COLLISION_REWARD == -1.0
+    assert -COLLISION_REWARD + R_COLLISION == 0.0
+    assert 20 * R_BLOCK == pytest.approx(-SUCCESS_REWARD)

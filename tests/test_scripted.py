@@ -81,3 +81,27 @@ def test_random_agent_actions_in_box_and_batch_shaped():
         # It explores the whole box, both gears included.
         assert np.all(actions.min(axis=0) < ACTION_LOW + 0.1)
         assert np.all(actions.max(axis=0) > ACTION_HIGH - 0.1)
+
+
+def test_scripted_parker_yields_to_a_car_dead_ahead():
+    import dataclasses
+
+    from advtest.envs.core import Match
+    from advtest.scenario.layout import EpisodeSettings, Pose
+
+    adjacent = load_scenario(ROOT / "scenarios" / "adjacent_exit.yaml")
+    layout = sample_layout(adjacent, 3)
+    start = layout.victim_start
+    # The adversary stands across the aisle 8 m ahead of the victim, and never moves.
+    blocker = dataclasses.replace(layout.adversaries[0],
+                                  pose=Pose(start.x_m + 8.0, start.y_m, np.pi / 2))
+    layout = dataclasses.replace(layout, adversaries=(blocker,),
+                                 episode=EpisodeSettings(timeout_s=20.0))
+    match = Match(layout)
+    parker = ScriptedParker()
+    while not match.done:
+        match.step(parker.predict(match.victim_observation())[0], [None])
+    assert match.termination == "timeout"  # it waited instead of driving into the car
+    assert match.tally.victim_hit is None
+    x, _ = match.world.victim.centre_xy()
+    assert start.x_m + 8.0 - x > layout.victim_params.length_m / 2.0 + 0.9

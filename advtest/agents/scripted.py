@@ -11,9 +11,10 @@ the origin, +Y into the slot, approach along +X):
   arc and a straight line back into the slot.
 
 Steering is pure pursuit on that path (reversed geometry when in reverse), speed a ramp that stops
-at the cusp and at the end. It ignores obstacles: it is the demonstrator for the victim's
+at the cusp and at the end. It yields to an obstacle dead ahead in its direction of travel (one
+range ray) and otherwise ignores obstacles: it is the demonstrator for the victim's
 behaviour-cloning warm start and a baseline that lets every env run before a trained victim
-exists, not a safe driver.
+exists, not a complete safe driver.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from advtest.envs.core import N_FRAMES, POSITION_SCALE_M, VICTIM_FRAME
+from advtest.envs.core import N_FRAMES, N_RAYS, POSITION_SCALE_M, RANGE_MAX_M, VICTIM_FRAME
 from advtest.scenario.layout import VehicleParams
 
 
@@ -42,6 +43,8 @@ class ScriptedParker:
         turn_radius_m: Radius of the reference arcs (above the car's minimum radius).
         cruise_speed_m_s: Speed along the lane.
         arc_speed_m_s: Speed on the arcs and the final straight.
+        stop_gap_m: Gap [m] kept to whatever is dead ahead in the direction of travel (plus the
+            braking distance at 3 m/s^2): the parker yields to a car pulling out in front of it.
     """
 
     def __init__(
@@ -52,11 +55,13 @@ class ScriptedParker:
         turn_radius_m: float = 4.4,
         cruise_speed_m_s: float = 2.0,
         arc_speed_m_s: float = 1.0,
+        stop_gap_m: float = 0.3,
     ) -> None:
         self.vehicle = vehicle or VehicleParams()
         self.radius = turn_radius_m
         self.cruise = cruise_speed_m_s
         self.arc_speed = arc_speed_m_s
+        self.stop_gap_m = stop_gap_m
         v = self.vehicle
         entrance = -slot_depth_m / 2.0
         # Lanes of the rear axle, chosen by sweeping the car's footprint along the reference
@@ -168,6 +173,13 @@ class ScriptedParker:
         if remaining < 0.05:
             throttle, brake = 0.0, 1.0
         if moving < -0.05:  # rolling the wrong way (just after a gear change): brake first
+            throttle, brake = 0.0, 1.0
+        # Yield to what is dead ahead in the direction of travel (the range ray along the
+        # heading, or against it in reverse): stop short of it, wait until it has gone.
+        ray = frame[8 + (N_RAYS // 2 if backwards else 0)] * RANGE_MAX_M
+        bumper = v.length_m / 2.0
+        gap = ray - bumper
+        if gap < self.stop_gap_m + max(moving, 0.0) ** 2 / (2.0 * 3.0):
             throttle, brake = 0.0, 1.0
         return np.array(
             [throttle, brake, min(max(steer, -1.0), 1.0), 1.0 if backwards else 0.0],

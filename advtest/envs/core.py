@@ -4,20 +4,21 @@
 keeps everything the envs return and the records need (victim reward, stacked observations of
 both sides, collision events by party, block time, minimum A-V distance, the trajectory).
 
-Victim reward R_V, per control step (scale: one success is worth +10, so the paper's adversary
-terms R_r = -1 per collision and R_s = -0.05 per blocking step are a tenth of a success and a
-two-hundredth of one per step):
+Victim reward R_V, per control step, on the scale of one success = +1, so that the paper's
+adversary terms mean what they meant there: R_r = -1 per adversary collision cancels what a
+victim collision (-1 for the victim, +1 for a zero-sum adversary) is worth, and R_s = -0.05 per
+blocking step costs as much as a success in 20 steps (2 s) of blocking.
 
 =====================  ==========================================================================
 term                   value
 =====================  ==========================================================================
-progress               ``phi(s') - phi(s)``, ``phi = -(0.5 d + 1.0 e_h exp(-d / 2 m))``, d the
+progress               ``phi(s') - phi(s)``, ``phi = -(0.05 d + 0.1 e_h exp(-d / 2 m))``, d the
                        victim-to-target centre distance [m], e_h the heading error [rad]:
                        potential-based, so it guides without changing which policies are optimal
-time                   -0.01 (parking sooner is better)
-gear change            -0.05 per forward/reverse change (no dithering)
-success                +10 when parked within the tolerances (terminates)
-collision              -10 when the victim touches anything (terminates)
+time                   -0.001 (parking sooner is better)
+gear change            -0.005 per forward/reverse change (no dithering)
+success                +1 when parked within the tolerances (terminates)
+collision              -1 when the victim touches anything (terminates)
 =====================  ==========================================================================
 """
 
@@ -45,10 +46,10 @@ ADVERSARY_FRAME = 11
 POSITION_SCALE_M = 10.0
 RANGE_MAX_M = 10.0
 
-SUCCESS_REWARD = 10.0
-COLLISION_REWARD = -10.0
-TIME_REWARD = -0.01
-GEAR_CHANGE_REWARD = -0.05
+SUCCESS_REWARD = 1.0
+COLLISION_REWARD = -1.0
+TIME_REWARD = -0.001
+GEAR_CHANGE_REWARD = -0.005
 #: Paper eq. 5 and 6.
 R_COLLISION = -1.0
 R_BLOCK = -0.05
@@ -66,7 +67,7 @@ PARTY_OF = {
 
 def potential(distance_m: float, heading_error_rad: float) -> float:
     """Shaping potential of R_V's progress term (higher is closer to parked)."""
-    return -(0.5 * distance_m + 1.0 * abs(heading_error_rad) * math.exp(-distance_m / 2.0))
+    return -(0.05 * distance_m + 0.1 * abs(heading_error_rad) * math.exp(-distance_m / 2.0))
 
 
 class FrameStack:
