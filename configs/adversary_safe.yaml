@@ -4,7 +4,7 @@ seed: 12
 n_envs: 4
 net_arch: [128, 128]
 ppo:
-  total_timesteps: 500000
+  total_timesteps: 400000
   learning_rate: 0.0003
   n_steps: 1024
   batch_size: 512

@@ -46,5 +46,8 @@ def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
         **entry,
     }
     data["policies"][policy.name] = full
+    # Entries whose file is gone describe nothing that ships: drop them.
+    data["policies"] = {name: value for name, value in data["policies"].items()
+                        if (policy.parent / name).exists()}
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return full
