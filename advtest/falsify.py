@@ -184,17 +184,13 @@ class Falsifier:
     def play(self, fixed: ScenarioSpec, run_seed: int) -> EpisodeRecord:
         """Episode 0 of the one-episode run of ``fixed`` seeded ``run_seed``.
 
-        This is ``advtest.harness.runner.play_chunk`` on a spec held in memory, exactly what
+        This is ``advtest.harness.runner.play_episodes`` on a spec held in memory, exactly what
         ``advtest run FILE --episodes 1 --seed run_seed`` plays once ``fixed`` is written.
         """
         from advtest.harness import runner
 
         spec = runner.RunSpec("<falsify>", self.victim, self.adversary, 1, run_seed)
-        runner._WORKER.update(spec=spec, scenario=fixed, policies=self.policies)
-        try:
-            data = runner.play_chunk(0)[0]
-        finally:
-            runner._WORKER.clear()
+        data = runner.play_episodes(spec, fixed, self.policies, 0)[0]
         self.played += 1
         return EpisodeRecord.from_dict(data)
 

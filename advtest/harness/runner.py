@@ -121,9 +121,16 @@ def play_chunk(start: int, spec: RunSpec | None = None,
     """Play the chunk of episodes beginning at ``start``; records as dicts, in index order."""
     if spec is not None and _WORKER.get("spec") != spec:
         _init_worker(spec, predictors)
-    spec = _WORKER["spec"]
-    scenario = _WORKER["scenario"]
-    policies: _Policies = _WORKER["policies"]
+    return play_episodes(_WORKER["spec"], _WORKER["scenario"], _WORKER["policies"], start)
+
+
+def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
+                  start: int) -> list[dict[str, Any]]:
+    """Play the chunk beginning at ``start`` of ``spec`` on a loaded scenario and policies.
+
+    The pure core of every backend (and of ``advtest falsify``, which plays specs held in
+    memory): records as dicts, in index order.
+    """
     from advtest.harness.lockstep import play_lockstep
     from advtest.scenario.sampling import sample_layout
 
