@@ -1,12 +1,14 @@
-# Zero-sum adversary (paper eq. 2, R_A = -R_V) against the frozen shipped victim.
-# advtest train adversary --reward zero-sum --out policies/adversary_zero_sum.zip
-# The entropy bonus matters: without it (an earlier run) PPO learned to pull out only when parked
-# nose-out and never learned to reverse out of a nose-in start.
+# Zero-sum adversary (paper eq. 2, R_A = -R_V) against the frozen shipped victim, stage 1:
+# advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml \
+#   --out policies/adversary_zero_sum_stage1.zip
+# It learns to ram from one of its two starts (nose-in or nose-out) and plateaus there (victim
+# success ~47% from 500k to 800k steps); stage 2 (adversary_zero_sum_stage2.yaml) continues it
+# with a larger entropy bonus, which unlocks the other start.
 seed: 11
 n_envs: 4
 net_arch: [128, 128]
 ppo:
-  total_timesteps: 600000
+  total_timesteps: 800000
   learning_rate: 0.0003
   n_steps: 1024
   batch_size: 512
