@@ -18,6 +18,10 @@ STUDY_CONDITIONS: dict[str, tuple[str, str]] = {
     "zero-sum": ("adjacent_exit", "zero-sum"),
     "safe": ("adjacent_exit", "safe"),
 }
+#: Beyond the paper: the ablation (a safe adversary trained from scratch), run when shipped.
+ABLATION_CONDITIONS: dict[str, tuple[str, str]] = {
+    "safe-scratch": ("adjacent_exit", "safe-scratch"),
+}
 #: Beyond the paper: the hardened victim (policies/victim_hardened.zip) in the same conditions,
 #: run when it is shipped and the study uses the default victim.
 HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
@@ -178,6 +182,9 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
 
     plan = [(name, scenario, adversary, victim)
             for name, (scenario, adversary) in STUDY_CONDITIONS.items()]
+    plan += [(name, scenario, adversary, victim)
+             for name, (scenario, adversary) in ABLATION_CONDITIONS.items()
+             if shipped_policy_path(adversary).exists()]
     if victim == "victim" and shipped_policy_path("victim_hardened").exists():
         plan += [(name, scenario, adversary, "victim_hardened")
                  for name, (scenario, adversary) in HARDENED_CONDITIONS.items()]
