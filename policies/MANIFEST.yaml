@@ -118,3 +118,33 @@ policies:
       collisions_env: 0.0
       block_time_steps: 0.0
       timeout_rate: 0.0
+  adversary_safe.zip:
+    sha256: 3dc31b046f0f8b4618960c0652c8d42afed428d79772ac9c3a90220a1b30394e
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: 829e318758c9e07f93ed3fb206c81fbea605b3c3
+    created: '2026-12-13T21:18:59+00:00'
+    role: adversary
+    reward: safe
+    env_id: advtest/AdversarialParking-v0
+    config: configs/adversary_safe.yaml
+    command: advtest train adversary --reward safe --config configs/adversary_safe.yaml
+      --out policies/adversary_safe.zip --init policies/adversary_zero_sum.zip
+    victim: victim
+    scenario: adjacent_exit
+    env_steps: 100000
+    init: policies/adversary_zero_sum.zip
+    wall_time_s: 68.7
+    curve: reports/training/adversary_safe_curve.csv
+    net_arch:
+    - 128
+    - 128
+    eval_500:
+      victim_success: 0.47
+      victim_collision_rate: 0.524
+      collisions_all: 0.606
+      collisions_env: 0.082
+      block_time_steps: 7.97
+      timeout_rate: 0.0
