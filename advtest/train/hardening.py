@@ -258,6 +258,10 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             "success_vs_fresh_adversary_after": after["victim_success"],
             "nominal_success_after": nominal.success_rate,
             "episodes": cfg["eval"]["episodes"],
+            "config": str(config),
+            "victim_ppo": {k: cfg["ppo"][k] for k in ("total_timesteps", "learning_rate",
+                                                      "clip_range", "log_std_init")},
+            "adversary_config": str(cfg["adversary_config"]),
         })
         rows_path.write_text(json.dumps(rows, indent=1))
         current = hardened
@@ -280,6 +284,12 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
         lo, hi = wilson_interval(round(rate * n), n)
         return f"{rate:.1%} [{lo:.1%}, {hi:.1%}]"
 
+    if rows and "victim_ppo" in rows[-1]:
+        ppo = rows[-1]["victim_ppo"]
+        lines[3:3] = [f"Settings: `{rows[-1]['config']}` (victim fine-tuning: "
+                      f"{ppo['total_timesteps']} steps, learning rate {ppo['learning_rate']}, "
+                      f"clip {ppo['clip_range']}, log-std {ppo['log_std_init']}); fresh "
+                      f"adversaries: `{rows[-1]['adversary_config']}`.", ""]
     for row in rows:
         n = row["episodes"]
         lines.append(f"| {row['round']} | {cell(row['success_vs_fresh_adversary_before'], n)} | "
