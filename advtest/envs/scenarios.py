@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout

@@ -301,8 +301,10 @@ KEEP_TRAJECTORIES = 8
 
 
 def _slim(record: EpisodeRecord, kept: dict[str, int]) -> EpisodeRecord:
-    """Drop the trajectory and scene of records past the first few of each outcome (bounded
-    memory over long runs: about 0.1 MB per episode otherwise)."""
+    """Drop the trajectory and scene of records past the first few of each outcome.
+
+    Bounded memory over long runs (about 0.1 MB per episode otherwise).
+    """
     key = "success" if record.success else "failure"
     if kept[key] < KEEP_TRAJECTORIES:
         kept[key] += 1

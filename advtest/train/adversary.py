@@ -19,8 +19,8 @@ import numpy as np
 import yaml
 
 from advtest.harness.lockstep import play_lockstep
-from advtest.train.common import ppo_hyperparameters
 from advtest.harness.seeding import episode_seed
+from advtest.train.common import ppo_hyperparameters
 
 
 def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
