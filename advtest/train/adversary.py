@@ -10,8 +10,6 @@ rerun of the same command resumes from the last one.
 from __future__ import annotations
 
 import csv
-import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +18,12 @@ import yaml
 
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.seeding import episode_seed
-from advtest.train.common import ppo_hyperparameters
+from advtest.train.common import (
+    RunState,
+    learn_remaining,
+    periodic_callback,
+    ppo_hyperparameters,
+)
 
 
 def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
@@ -57,7 +60,6 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     """Train (or resume) one adversary; returns the summary for its manifest entry."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -73,18 +75,11 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     seed = int(cfg["seed"])
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
-    state_path = work / "state.json"
-    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
-        "steps": 0, "wall_s": 0.0}
-    t0 = time.time() - state["wall_s"]
+    state = RunState(work / "state.json", steps=0)
     curve_path = work / "curve.csv"
     if not curve_path.exists():
         curve_path.write_text("env_steps,wall_s,victim_success,victim_collision_rate,"
                               "collisions_all,collisions_env,block_time_steps,timeout_rate\n")
-
-    def save_state() -> None:
-        state["wall_s"] = time.time() - t0
-        state_path.write_text(json.dumps(state, indent=1))
 
     vec = make_vec_env(AdversarialParkingEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
                        env_kwargs={"scenario": scenario, "victim": victim, "reward_mode": mode},
@@ -105,36 +100,26 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
     done0 = int(state["steps"])
 
-    class EvalAndCheckpoint(BaseCallback):
-        def _on_training_start(self) -> None:
-            self._start = self.model.num_timesteps
-            self.next_eval = (done0 // ev["every"] + 1) * ev["every"]
-            self.next_ckpt = (done0 // p["checkpoint_every"] + 1) * p["checkpoint_every"]
+    def track(done: int) -> None:
+        state["steps"] = done
 
-        def _on_step(self) -> bool:
-            done = done0 + self.model.num_timesteps - self._start
-            state["steps"] = done
-            if done >= self.next_ckpt:
-                self.next_ckpt += p["checkpoint_every"]
-                self.model.save(str(ckpt))
-                save_state()
-            if done >= self.next_eval:
-                self.next_eval += ev["every"]
-                result = evaluate_pair(frozen_victim, self.model, scenario, ev["episodes"],
-                                       seed + 1000)
-                with curve_path.open("a", newline="") as handle:
-                    csv.writer(handle).writerow([done, round(time.time() - t0, 1),
-                                                 *[round(v, 4) for v in result.values()]])
-                print(f"{reward} {done}: {result}", flush=True)
-            return True
+    def checkpoint(done: int, model: Any) -> None:
+        model.save(str(ckpt))
+        state.save()
 
-    remaining = int(p["total_timesteps"]) - done0
-    if remaining > 0:
-        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
-                    reset_num_timesteps=False)
+    def evaluate(done: int, model: Any) -> None:
+        result = evaluate_pair(frozen_victim, model, scenario, ev["episodes"], seed + 1000)
+        with curve_path.open("a", newline="") as handle:
+            csv.writer(handle).writerow([done, round(state.elapsed(), 1),
+                                         *[round(v, 4) for v in result.values()]])
+        print(f"{reward} {done}: {result}", flush=True)
+
+    callback = periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
+                                 (ev["every"], evaluate))
+    if learn_remaining(model, p["total_timesteps"], done0, callback, progress):
         state["steps"] = int(p["total_timesteps"])
         model.save(str(ckpt))
-        save_state()
+        state.save()
     vec.close()
     model.save(str(out))
     final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)

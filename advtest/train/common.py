@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -36,3 +40,62 @@ PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_
 def ppo_hyperparameters(ppo_section: dict[str, Any]) -> dict[str, Any]:
     """The SB3 PPO keyword arguments of a config's ``ppo`` section (KeyError names a gap)."""
     return {key: ppo_section[key] for key in PPO_KEYS}
+
+
+class RunState(dict):  # type: ignore[type-arg]
+    """A training run's progress, persisted as ``state.json`` in its work folder.
+
+    ``wall_s`` accumulates across resumed sessions: ``elapsed()`` is the run's wall time so far.
+    """
+
+    def __init__(self, path: Path, **defaults: Any) -> None:
+        super().__init__(json.loads(path.read_text()) if path.exists() else
+                         {"wall_s": 0.0, **defaults})
+        self._path = path
+        self._t0 = time.time() - float(self["wall_s"])
+
+    def elapsed(self) -> float:
+        """Wall seconds of the run, earlier sessions included."""
+        return time.time() - self._t0
+
+    def save(self) -> None:
+        """Write the state (with the current wall time)."""
+        self["wall_s"] = self.elapsed()
+        self._path.write_text(json.dumps(self, indent=1))
+
+
+def periodic_callback(done0: int, track: Callable[[int], None],
+                      *events: tuple[int, Callable[[int, Any], None]]) -> Any:
+    """An SB3 callback for a resumed run that had ``done0`` steps before this session.
+
+    At every step it calls ``track(done)`` with the run's step count, and each event's
+    ``action(done, model)`` whenever ``done`` passes the next multiple of its period, in the
+    order given (so a checkpoint listed first is saved before an evaluation at the same step).
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Periodic(BaseCallback):
+        def _on_training_start(self) -> None:
+            self._start = self.model.num_timesteps
+            self._next = [(done0 // every + 1) * every for every, _ in events]
+
+        def _on_step(self) -> bool:
+            done = done0 + self.model.num_timesteps - self._start
+            track(done)
+            for i, (every, action) in enumerate(events):
+                if done >= self._next[i]:
+                    self._next[i] += every
+                    action(done, self.model)
+            return True
+
+    return Periodic()
+
+
+def learn_remaining(model: Any, total_steps: int, done0: int, callback: Any,
+                    progress: bool) -> bool:
+    """Continue ``model.learn`` up to ``total_steps``; False if the run had already got there."""
+    remaining = int(total_steps) - done0
+    if remaining <= 0:
+        return False
+    model.learn(remaining, callback=callback, progress_bar=progress, reset_num_timesteps=False)
+    return True

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +24,12 @@ import yaml
 from advtest.envs.core import Match
 from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv
 from advtest.envs.scenarios import layout_factory
-from advtest.train.common import ppo_hyperparameters
+from advtest.train.common import (
+    RunState,
+    learn_remaining,
+    periodic_callback,
+    ppo_hyperparameters,
+)
 
 DEFAULT_CONFIG = Path("configs/hardening.yaml")
 NOMINAL_FLOOR = 0.95
@@ -123,7 +127,6 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     """Fine-tune ``init`` against the mix; saves the best checkpoint to ``out``."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -135,18 +138,11 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     mix = _mix_from(against, cfg)
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
-    state_path = work / "state.json"
-    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
-        "steps": 0, "wall_s": 0.0, "best": None}
-    t0 = time.time() - state["wall_s"]
+    state = RunState(work / "state.json", steps=0, best=None)
     curve = work / "curve.csv"
     kinds = [a or "none" for _, a, _ in mix]
     if not curve.exists():
         curve.write_text("env_steps,wall_s," + ",".join(kinds) + ",score\n")
-
-    def save_state() -> None:
-        state["wall_s"] = time.time() - t0
-        state_path.write_text(json.dumps(state, indent=1))
 
     vec = make_vec_env(HardeningEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
                        env_kwargs={"mix": mix},
@@ -165,39 +161,30 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
         model.save(str(work / "best.zip"))
         with curve.open("a", newline="") as handle:
             csv.writer(handle).writerow([0, 0.0, *[result[k] for k in kinds], state["best"]])
-        save_state()
+        state.save()
     done0 = int(state["steps"])
 
-    class EvalAndCheckpoint(BaseCallback):
-        def _on_training_start(self) -> None:
-            self._start = self.model.num_timesteps
-            self.next_eval = (done0 // ev["every"] + 1) * ev["every"]
+    def track(done: int) -> None:
+        state["steps"] = done
 
-        def _on_step(self) -> bool:
-            done = done0 + self.model.num_timesteps - self._start
-            state["steps"] = done
-            if done >= self.next_eval:
-                self.next_eval += ev["every"]
-                result = evaluate_mix(self.model, mix, ev["episodes"], seed + 1000)
-                score = _score(result, floor)
-                with curve.open("a", newline="") as handle:
-                    csv.writer(handle).writerow([done, round(time.time() - t0, 1),
-                                                 *[result[k] for k in kinds], round(score, 4)])
-                print(f"harden {done}: {result} score {score:.3f}", flush=True)
-                if score >= state["best"]:
-                    state["best"], state["best_result"] = score, result
-                    self.model.save(str(work / "best.zip"))
-                self.model.save(str(ckpt))
-                save_state()
-            return True
+    def evaluate(done: int, model: Any) -> None:
+        result = evaluate_mix(model, mix, ev["episodes"], seed + 1000)
+        score = _score(result, floor)
+        with curve.open("a", newline="") as handle:
+            csv.writer(handle).writerow([done, round(state.elapsed(), 1),
+                                         *[result[k] for k in kinds], round(score, 4)])
+        print(f"harden {done}: {result} score {score:.3f}", flush=True)
+        if score >= state["best"]:
+            state["best"], state["best_result"] = score, result
+            model.save(str(work / "best.zip"))
+        model.save(str(ckpt))
+        state.save()
 
-    remaining = int(p["total_timesteps"]) - done0
-    if remaining > 0:
-        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
-                    reset_num_timesteps=False)
+    callback = periodic_callback(done0, track, (ev["every"], evaluate))
+    if learn_remaining(model, p["total_timesteps"], done0, callback, progress):
         state["steps"] = int(p["total_timesteps"])
         model.save(str(ckpt))
-        save_state()
+        state.save()
     vec.close()
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))

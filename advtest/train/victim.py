@@ -18,9 +18,7 @@ Every phase checkpoints into ``<out>.work/`` and a rerun of the same command res
 from __future__ import annotations
 
 import csv
-import json
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,6 +30,7 @@ from advtest.envs.core import Match
 from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, victim_observation_space
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.seeding import episode_seed
+from advtest.train.common import RunState, learn_remaining, periodic_callback
 
 
 @dataclass
@@ -229,7 +228,6 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     """Run (or resume) the whole victim pipeline; returns the summary written to the manifest."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
     from tqdm.auto import tqdm
@@ -242,14 +240,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
-    state_path = work / "state.json"
-    state: dict[str, Any] = json.loads(state_path.read_text()) if state_path.exists() else {
-        "phase": "start", "env_steps": 0, "wall_s": 0.0, "best": -1.0}
-    t0 = time.time() - state["wall_s"]
-
-    def save_state() -> None:
-        state["wall_s"] = time.time() - t0
-        state_path.write_text(json.dumps(state, indent=1))
+    state = RunState(work / "state.json", phase="start", env_steps=0, best=-1.0)
 
     seed = int(cfg["seed"])
     factory, _ = layout_factory(cfg["scenario"])
@@ -283,7 +274,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
                                 bc["learning_rate"], bc["value_epochs"], seed)
         result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
-        curve.add("bc", state["env_steps"], time.time() - t0, result)
+        curve.add("bc", state["env_steps"], state.elapsed(), result)
         print(f"bc: {stats} success {result.success_rate:.3f} {result.by_alignment}", flush=True)
         for round_index in range(bc["dagger_rounds"]):
             seeds = [episode_seed(seed + 2 + round_index, i) for i in range(bc["dagger_episodes"])]
@@ -297,7 +288,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
             stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
                                     bc["learning_rate"], bc["value_epochs"], seed + round_index)
             result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
-            curve.add(f"dagger{round_index + 1}", state["env_steps"], time.time() - t0, result)
+            curve.add(f"dagger{round_index + 1}", state["env_steps"], state.elapsed(), result)
             print(f"dagger {round_index + 1}: {stats} success {result.success_rate:.3f} "
                   f"{result.by_alignment}", flush=True)
         with torch.no_grad():
@@ -306,7 +297,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         state["phase"] = "ppo"
         state["best"] = result.success_rate
         model.save(str(work / "best.zip"))
-        save_state()
+        state.save()
 
     ppo_cfg = cfg["ppo"]
     ckpt = work / "ppo_last.zip"
@@ -315,51 +306,36 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     ppo_done = int(state.get("ppo_steps", 0))
     base_steps = int(state["env_steps"]) - ppo_done
 
-    class EvalAndCheckpoint(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.next_eval = (ppo_done // ev["every"] + 1) * ev["every"]
-            self.next_ckpt = (ppo_done // ppo_cfg["checkpoint_every"] + 1) * \
-                ppo_cfg["checkpoint_every"]
+    def track(done: int) -> None:
+        state["ppo_steps"] = done
+        state["env_steps"] = base_steps + done
 
-        def _on_step(self) -> bool:
-            done = ppo_done + self.model.num_timesteps - self._start
-            state["ppo_steps"] = done
-            state["env_steps"] = base_steps + done
-            if done >= self.next_ckpt:
-                self.next_ckpt += ppo_cfg["checkpoint_every"]
-                self.model.save(str(ckpt))
-                save_state()
-            if done >= self.next_eval:
-                self.next_eval += ev["every"]
-                result = evaluate_victim(self.model, cfg["scenario"], ev["episodes"],
-                                         seed + 1000)
-                curve.add("ppo", state["env_steps"], time.time() - t0, result)
-                print(f"ppo {done}: success {result.success_rate:.3f} {result.by_alignment}",
-                      flush=True)
-                if result.success_rate > state["best"]:
-                    state["best"] = result.success_rate
-                    self.model.save(str(work / "best.zip"))
-                save_state()
-            return True
+    def checkpoint(done: int, model: Any) -> None:
+        model.save(str(ckpt))
+        state.save()
 
-        def _on_training_start(self) -> None:
-            self._start = self.model.num_timesteps
+    def evaluate(done: int, model: Any) -> None:
+        result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
+        curve.add("ppo", state["env_steps"], state.elapsed(), result)
+        print(f"ppo {done}: success {result.success_rate:.3f} {result.by_alignment}", flush=True)
+        if result.success_rate > state["best"]:
+            state["best"] = result.success_rate
+            model.save(str(work / "best.zip"))
+        state.save()
 
-    remaining = int(ppo_cfg["total_timesteps"]) - ppo_done
-    if remaining > 0:
-        model.learn(remaining, callback=EvalAndCheckpoint(), progress_bar=progress,
-                    reset_num_timesteps=False)
+    callback = periodic_callback(ppo_done, track, (ppo_cfg["checkpoint_every"], checkpoint),
+                                 (ev["every"], evaluate))
+    if learn_remaining(model, ppo_cfg["total_timesteps"], ppo_done, callback, progress):
         model.save(str(ckpt))
         state["ppo_steps"] = int(ppo_cfg["total_timesteps"])
-        save_state()
+        state.save()
     vec.close()
 
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
     final = evaluate_victim(best, cfg["scenario"], int(ev.get("final_episodes", 1000)), 12345)
     state["phase"] = "done"
-    save_state()
+    state.save()
     return {
         "env_steps": int(state["env_steps"]),
         "wall_time_s": round(state["wall_s"], 1),
