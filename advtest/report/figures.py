@@ -90,14 +90,23 @@ def _to_svg(fig: Figure) -> str:
     return svg
 
 
-def _write(fig: Figure, out_path: Path) -> Path:
+def _figure_path(out_path: Path | str) -> Path:
+    """``out_path`` as a Path; ValueError unless it ends in .svg or .png."""
     out_path = Path(out_path)
-    suffix = out_path.suffix.lower()
-    if suffix not in _SUFFIXES:
-        fig.clf()
+    if out_path.suffix.lower() not in _SUFFIXES:
         raise ValueError(
             f"cannot write a figure to {str(out_path)!r}: the file name must end in .svg or .png"
         )
+    return out_path
+
+
+def _write(fig: Figure, out_path: Path) -> Path:
+    try:
+        out_path = _figure_path(out_path)
+    except ValueError:
+        fig.clf()
+        raise
+    suffix = out_path.suffix.lower()
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(
         out_path,
@@ -327,11 +336,7 @@ def show_figure(layout: Layout, out_path: Path | str) -> Path:
     Raises:
         ValueError: If the suffix is neither ``.svg`` nor ``.png``.
     """
-    out_path = Path(out_path)
-    if out_path.suffix.lower() not in _SUFFIXES:
-        raise ValueError(
-            f"cannot write a figure to {str(out_path)!r}: the file name must end in .svg or .png"
-        )
+    out_path = _figure_path(out_path)
     return _write(_layout_figure(layout, None), out_path)
 
 
@@ -522,11 +527,7 @@ def write_training_curve(
     Raises:
         ValueError: If the suffix is neither ``.svg`` nor ``.png``.
     """
-    out_path = Path(out_path)
-    if out_path.suffix.lower() not in _SUFFIXES:
-        raise ValueError(
-            f"cannot write a figure to {str(out_path)!r}: the file name must end in .svg or .png"
-        )
+    out_path = _figure_path(out_path)
     return _write(_training_curve(points, title), out_path)
 
 
