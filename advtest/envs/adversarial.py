@@ -26,7 +26,7 @@ from advtest.envs.parking import (
     checked_action,
     victim_observation_space,
 )
-from advtest.envs.scenarios import ScenarioLike, layout_factory
+from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 
 RewardMode = Literal["zero_sum", "safe"]
 
@@ -54,7 +54,7 @@ def default_victim() -> Any:
     return ScriptedParker()
 
 
-class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
+class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
     """The adversary's training env with a frozen victim inside.
 
     Args:
@@ -75,7 +75,7 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
-        self._factory, self.scenario_name = layout_factory(scenario)
+        self.set_scenario(scenario)
         if victim is None:
             victim = default_victim()
         elif isinstance(victim, str):
@@ -94,9 +94,7 @@ class AdversarialParkingEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode; the layout must have at least one adversary."""
         super().reset(seed=seed)
-        if options and "scenario" in options:
-            self._factory, self.scenario_name = layout_factory(options["scenario"])
-        layout = self._factory(int(self.np_random.integers(0, 2**31 - 1)))
+        layout = self._draw_layout(options)
         if not layout.adversaries:
             raise ValueError(f"scenario {layout.scenario!r} has no adversary to train")
         self.match = Match(layout)

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from advtest.envs.core import N_FRAMES, VICTIM_FRAME, Match
-from advtest.envs.scenarios import ScenarioLike, layout_factory
+from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 
 ACTION_LOW = np.array([0.0, 0.0, -1.0, 0.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0, 1.0, 1.0], dtype=np.float32)
@@ -44,7 +44,7 @@ def checked_action(action: np.ndarray) -> list[float]:
     return [min(max(v, lo), hi) for v, lo, hi in zip(values, _LOW, _HIGH, strict=True)]
 
 
-class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
+class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
     """The victim's training env: park in the target slot of a sampled layout.
 
     Reward R_V is documented in ``advtest.envs.core``. The episode terminates on success or on
@@ -59,7 +59,7 @@ class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: ScenarioLike = "nominal") -> None:
-        self._factory, self.scenario_name = layout_factory(scenario)
+        self.set_scenario(scenario)
         self.observation_space: gym.spaces.Box = victim_observation_space()
         self.action_space: gym.spaces.Box = action_space()
         self.match: Match | None = None
@@ -69,15 +69,8 @@ class ParkingEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode in a fresh layout drawn with the env's RNG."""
         super().reset(seed=seed)
-        if options and "scenario" in options:
-            self._factory, self.scenario_name = layout_factory(options["scenario"])
-        layout_seed = int(self.np_random.integers(0, 2**31 - 1))
-        self.match = Match(self._factory(layout_seed))
+        self.match = Match(self._draw_layout(options))
         return self._observation(), self.match.info()
-
-    def set_scenario(self, scenario: ScenarioLike) -> None:
-        """Switch the scenario for the following episodes (used by curricula)."""
-        self._factory, self.scenario_name = layout_factory(scenario)
 
     def _observation(self) -> np.ndarray:
         assert self.match is not None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
@@ -26,3 +27,25 @@ def layout_factory(scenario: ScenarioLike) -> tuple[LayoutFactory, str]:
     if callable(scenario):
         return scenario, getattr(scenario, "__name__", "custom")
     raise TypeError(f"expected a scenario path, ScenarioSpec or layout factory, got {scenario!r}")
+
+
+class ScenarioEnvMixin:
+    """Scenario handling shared by the advtest envs: switchable between episodes, never the spaces.
+
+    The env calls ``set_scenario`` in its constructor and ``_draw_layout`` after
+    ``super().reset(seed=seed)``, so every layout comes from the env's own RNG.
+    """
+
+    _factory: LayoutFactory
+    scenario_name: str
+    np_random: Any
+
+    def set_scenario(self, scenario: ScenarioLike) -> None:
+        """Switch the scenario for the following episodes (used by curricula)."""
+        self._factory, self.scenario_name = layout_factory(scenario)
+
+    def _draw_layout(self, options: dict[str, Any] | None) -> Layout:
+        """Apply ``options["scenario"]`` if given, then draw one layout with the env's RNG."""
+        if options and "scenario" in options:
+            self.set_scenario(options["scenario"])
+        return self._factory(int(self.np_random.integers(0, 2**31 - 1)))
