@@ -215,4 +215,6 @@ def load_policy(spec: str | Path, observation_space: Any, action_space: Any, *,
 
     # The numpy forward pass gives SB3's deterministic action ~100x faster per call.
     predictor = NumpyMlpPolicy.from_sb3(model) or model
-    return LoadedPolicy(predictor, text, path, sha256_of(path))
+    # A shipped policy was hashed by verify_shipped already.
+    sha256 = entry["sha256"] if entry is not None else sha256_of(path)
+    return LoadedPolicy(predictor, text, path, sha256)

@@ -287,12 +287,9 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
     finally:
         handle.close()
         bar.close()
-    del policies
-    given = predictors or {}
-    return RunOutcome(spec, records, time.time() - start_time,
-                      None if spec.victim in given else _sha(spec.victim),
-                      None if spec.adversary in given else _sha(spec.adversary),
-                      scenario_sha, resumed_from)
+    # The shas of what was loaded (None for given predictors and for random/scripted agents).
+    return RunOutcome(spec, records, time.time() - start_time, policies.victim_sha256,
+                      policies.adversary_sha256, scenario_sha, resumed_from)
 
 
 #: Per outcome (success / failure), how many records keep their trajectory and scene in
@@ -311,15 +308,6 @@ def _slim(record: EpisodeRecord, kept: dict[str, int]) -> EpisodeRecord:
         return record
     record.trajectory, record.layout = {}, {}
     return record
-
-
-def _sha(kind: str) -> str | None:
-    from advtest.agents.policies import sha256_of, shipped_policy_path
-
-    if kind in ("none", "random", "scripted"):
-        return None
-    path = Path(kind) if kind.endswith(".zip") else shipped_policy_path(kind)
-    return sha256_of(path) if path.exists() else None
 
 
 def _chunk_results(spec: RunSpec, chunks: list[int], workers: int, backend: str,
