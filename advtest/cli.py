@@ -90,7 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("train", help="train a victim or an adversary")
     tsub = p.add_subparsers(dest="role", required=True, metavar="ROLE")
     tv = tsub.add_parser("victim", help="train the victim (BC warm start + PPO)")
-    tv.add_argument("--config", type=Path, default=Path("configs/victim.yaml"))
+    tv.add_argument("--config", type=Path, default=None,
+                    help="default configs/victim.yaml, with --against configs/hardening.yaml")
     tv.add_argument("--out", type=Path, default=Path("policies/victim.zip"))
     tv.add_argument("--init", type=Path, default=None, help="start from this victim zip")
     tv.add_argument("--against", default=None,
@@ -207,10 +208,12 @@ def _dispatch(args: argparse.Namespace) -> int:
                 from advtest.train.commands import harden_victim_command
 
                 return harden_victim_command(args.init, args.against, args.out,
+                                             config=args.config or Path("configs/hardening.yaml"),
                                              progress=not args.no_progress)
             from advtest.train.commands import train_victim_command
 
-            return train_victim_command(args.config, args.out, init=args.init,
+            return train_victim_command(args.config or Path("configs/victim.yaml"), args.out,
+                                        init=args.init,
                                         progress=not args.no_progress)
         from advtest.train.commands import train_adversary_command
 

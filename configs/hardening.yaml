@@ -1,27 +1,29 @@
-# Victim hardening: PPO fine-tuning of the shipped victim against a mix of frozen adversaries
-# and the nominal scenario (weights below), keeping nominal success >= nominal_floor.
-# (A first run with learning rate 5e-5, clip 0.1 and log-std -1.6 did not move the victim at all
-# in 300k steps: success against safe stayed 54% at every evaluation.)
-# advtest train victim --init policies/victim.zip --against safe,zero-sum,none --out policies/victim_hardened.zip
+# Victim hardening by DAgger from a cautious, privileged teacher (advtest/agents/teacher.py):
+# round 0 the teacher drives (with action noise) in every condition of the mix, later rounds the
+# student drives and the teacher labels; the student starts from the shipped victim and is
+# fitted to all data so far after every round. The best round (nominal success >= the floor) is
+# kept. PPO fine-tuning did not work here (configs/hardening_ppo.yaml, docs/study_notes.md).
+# advtest train victim --init policies/victim.zip --against safe,zero-sum,random,none --out policies/victim_hardened.zip
+method: dagger
 seed: 21
-n_envs: 4
 nominal_scenario: nominal
 adversarial_scenario: adjacent_exit
-nominal_weight: 1.0
-adversary_weight: 1.0
+nominal_weight: 1
+adversary_weight: 1
 nominal_floor: 0.95
 adversary_config: configs/adversary_harden_round.yaml
-ppo:
-  total_timesteps: 400000
-  learning_rate: 0.0003
-  n_steps: 1024
+torch_threads: 2
+teacher: {creep_m_s: 0.5, band_m: 10.5, settle_s: 0.5, intrusion_m: 0.2}
+dagger:
+  demo_episodes: 400          # round 0: teacher drives, spread over the conditions
+  action_noise: [0.15, 0.15, 0.25, 0.0]
+  rounds: 4                   # student-driven rounds after round 0
+  episodes: 400
+  epochs: 15
   batch_size: 512
-  n_epochs: 10
+  learning_rate: 0.0005
+  value_epochs: 3
   gamma: 0.99
-  gae_lambda: 0.95
-  clip_range: 0.2
-  ent_coef: 0.0
-  log_std_init: -1.0
 eval:
   episodes: 100
-  every: 50000
+  final_episodes: 500

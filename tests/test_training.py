@@ -103,3 +103,57 @@ def test_hardening_env_passes_the_checker() -> None:
         env.reset(seed=seed)
         seen.add(env.match.layout.scenario)
     assert seen == {"nominal", "adjacent_exit"}
+
+
+TINY_HARDENING = {
+    "method": "dagger", "seed": 3, "nominal_weight": 1, "adversary_weight": 1,
+    "nominal_floor": 0.0,
+    "teacher": {"creep_m_s": 0.5, "band_m": 10.5},
+    "dagger": {"demo_episodes": 4, "action_noise": [0.1, 0.1, 0.2, 0.0], "rounds": 1,
+               "episodes": 4, "epochs": 1, "batch_size": 256, "learning_rate": 1e-4,
+               "value_epochs": 1},
+    "eval": {"episodes": 2, "final_episodes": 4},
+}
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
+def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
+    from advtest.train import commands
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    config = _write(tmp_path / "hardening.yaml", TINY_HARDENING)
+    out = tmp_path / "hardened.zip"
+    init = shipped_policy_path("victim")
+    assert commands.harden_victim_command(init, "random,none", out, config=config,
+                                          progress=False) == 0
+    entry = read_manifest(tmp_path)["hardened.zip"]
+    assert entry["sha256"] == sha256_of(out) and entry["method"] == "dagger"
+    assert entry["against"] == ["random", "none"] and entry["env_steps"] > 0
+    assert set(entry["eval_4"]) == {"random", "none"}
+    rows = (tmp_path / "curves" / "hardened_curve.csv").read_text().splitlines()
+    assert rows[0].startswith("round,") and [r.split(",")[0] for r in rows[1:]] == ["init", "0", "1"]
+    work = out.with_suffix(".work")
+    assert (work / "data0.npz").exists() and (work / "data1.npz").exists()
+    # A rerun resumes the finished run: no new round, the same kept weights.
+    before = sha256_of(work / "best.zip")
+    assert commands.harden_victim_command(init, "random,none", out, config=config,
+                                          progress=False) == 0
+    assert sha256_of(work / "best.zip") == before
+    assert len((work / "curve.csv").read_text().splitlines()) == len(rows)
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim_hardened").exists(),
+                    reason="no shipped hardened victim")
+def test_shipped_hardened_victim_meets_its_bars() -> None:
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.train.victim import evaluate_victim
+
+    entry = read_manifest()["victim_hardened.zip"]
+    assert entry["sha256"] == sha256_of(shipped_policy_path("victim_hardened"))
+    assert entry["eval_500"]["safe"] >= 0.8 and entry["eval_500"]["none"] >= 0.95
+    victim = load_policy("victim_hardened", victim_observation_space(), action_space()).predictor
+    safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
+    # Fresh seeds, few episodes: well below the bar only if the shipped file is not the one
+    # the manifest describes (or the simulator changed under it).
+    assert evaluate_victim(victim, "adjacent_exit", 40, seed=4242, adversary=safe).success_rate >= 0.65
+    assert evaluate_victim(victim, "nominal", 40, seed=4243).success_rate >= 0.85

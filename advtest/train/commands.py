@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from advtest.envs import PARKING_ID
@@ -64,15 +65,21 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
 def harden_victim_command(init: Path | None, against: str, out: Path,
                           progress: bool = True) -> int:
     """Fine-tune a victim against a mix of adversaries and the nominal scenario."""
+    from advtest.train.curves import DEFAULT_OUT
     from advtest.train.hardening import harden_victim
     from advtest.train.manifest import write_manifest_entry
 
     init = init or Path("policies/victim.zip")
     summary = harden_victim(init, [k.strip() for k in against.split(",") if k.strip()], out,
-                            progress=progress)
+                            config=config, progress=progress)
+    work_curve = Path(summary["curve"])
+    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
     entry = write_manifest_entry(out, {
-        "role": "victim", "env_id": "advtest/Parking-v0",
-        "command": f"advtest train victim --init {init} --against {against} --out {out}",
+        "role": "victim", "env_id": PARKING_ID,
+        "command": f"advtest train victim --init {init} --against {against} --config {config} "
+                   f"--out {out}",
         **summary})
+    DEFAULT_OUT.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(work_curve, summary["curve"])
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0

@@ -122,6 +122,119 @@ def _score(result: dict[str, float], floor: float) -> float:
     return value if nominal >= floor else value - 1.0 - (floor - nominal)
 
 
+def _load_adversary(kind: str | None) -> Any:
+    from advtest.agents.policies import load_policy
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.envs.parking import action_space
+
+    if kind in (None, "none"):
+        return None
+    return load_policy(kind, adversary_observation_space(), action_space()).predictor
+
+
+def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[str, Any], *,
+                         config: Path = DEFAULT_CONFIG, progress: bool = True) -> dict[str, Any]:
+    """Hardening by DAgger from the cautious teacher (``method: dagger`` in the config).
+
+    Round 0 lets the teacher drive (with DART-style action noise) in every condition of the
+    mix; each later round lets the current student drive and the teacher label every state it
+    visits. After each round the student (initialised from ``init``) is fitted to all data so far
+    and evaluated in every condition; the best scoring round is kept (nominal success must stay
+    >= the floor). Each round's data and model are kept in ``<out>.work/`` and a rerun resumes.
+    """
+    import functools
+
+    import torch
+    from stable_baselines3 import PPO
+    from tqdm.auto import tqdm
+
+    from advtest.agents.teacher import CautiousTeacher
+    from advtest.harness.seeding import episode_seed
+    from advtest.train.victim import Condition, Dataset, behaviour_clone, collect
+
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+    d, ev = cfg["dagger"], cfg["eval"]
+    floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
+    seed = int(cfg["seed"])
+    mix = _mix_from(against, cfg)
+    kinds = [a or "none" for _, a, _ in mix]
+    conditions = []
+    for scenario, adversary, weight in mix:
+        factory, _ = layout_factory(scenario)
+        conditions += [Condition(factory, _load_adversary(adversary))] * max(1, round(weight))
+    teacher = functools.partial(CautiousTeacher, **cfg.get("teacher", {}))
+    work = out.with_suffix(".work")
+    work.mkdir(parents=True, exist_ok=True)
+    state = RunState(work / "state.json", rounds_done=0, steps=0, best=None, best_round=None)
+    curve = work / "curve.csv"
+    if not curve.exists():
+        curve.write_text("round,env_steps,wall_s,samples," + ",".join(kinds) + ",score\n")
+    model = PPO.load(str(init), device="cpu")
+    data = Dataset()
+    for r in range(int(state["rounds_done"])):
+        saved = np.load(work / f"data{r}.npz")
+        data.obs.append(saved["obs"])
+        data.actions.append(saved["actions"])
+        data.returns.append(saved["returns"])
+    if state["rounds_done"]:
+        model = PPO.load(str(work / f"round{state['rounds_done'] - 1}.zip"), device="cpu")
+    else:
+        result = evaluate_mix(model, mix, ev["episodes"], seed + 1000)
+        state["best"], state["best_result"], state["best_round"] = _score(result, floor), result, -1
+        model.save(str(work / "best.zip"))
+        with curve.open("a", newline="") as handle:
+            csv.writer(handle).writerow(["init", 0, 0.0, 0, *[result[k] for k in kinds],
+                                         round(state["best"], 4)])
+        state.save()
+    noise = np.asarray(d["action_noise"], dtype=np.float32)
+    rng = np.random.default_rng(seed + int(state["rounds_done"]))
+    for r in range(int(state["rounds_done"]), int(d["rounds"]) + 1):
+        n = int(d["demo_episodes"] if r == 0 else d["episodes"])
+        seeds = [episode_seed(seed + 10 + r, i) for i in range(n)]
+        bar = tqdm(total=n, desc=f"dagger round {r}", disable=not progress)
+        more, steps = collect(teacher, None if r == 0 else model, conditions, seeds, noise, rng,
+                              float(d.get("gamma", 0.99)), bar)
+        bar.close()
+        obs, actions, returns = more.arrays()
+        np.savez_compressed(work / f"data{r}.npz", obs=obs, actions=actions, returns=returns)
+        data.obs.append(obs)
+        data.actions.append(actions)
+        data.returns.append(returns)
+        state["steps"] += steps
+        stats = behaviour_clone(model, data, int(d["epochs"]), int(d["batch_size"]),
+                                float(d["learning_rate"]), int(d["value_epochs"]), seed + r)
+        result = evaluate_mix(model, mix, ev["episodes"], seed + 1000)
+        score = _score(result, floor)
+        driven = {k: more.outcomes.count(k) for k in sorted(set(more.outcomes))}
+        print(f"dagger round {r}: {int(stats['samples'])} samples, loss {stats['bc_loss']:.4f}, "
+              f"episodes driven {driven}; eval {result} score {score:.3f}", flush=True)
+        with curve.open("a", newline="") as handle:
+            csv.writer(handle).writerow([r, state["steps"], round(state.elapsed(), 1),
+                                         int(stats["samples"]), *[result[k] for k in kinds],
+                                         round(score, 4)])
+        model.save(str(work / f"round{r}.zip"))
+        if score >= state["best"]:
+            state["best"], state["best_result"], state["best_round"] = score, result, r
+            model.save(str(work / "best.zip"))
+        state["rounds_done"] = r + 1
+        state.save()
+    best = PPO.load(str(work / "best.zip"), device="cpu")
+    best.save(str(out))
+    final = evaluate_mix(best, mix, int(ev.get("final_episodes", 500)), 777)
+    return {
+        "init": str(init),
+        "against": against,
+        "config": str(config),
+        "method": "dagger",
+        "teacher": {"class": "advtest.agents.teacher.CautiousTeacher", **cfg.get("teacher", {})},
+        "env_steps": int(state["steps"]),
+        "wall_time_s": round(state["wall_s"], 1),
+        "best_round": state["best_round"],
+        "curve": str(curve),
+        f"eval_{int(ev.get('final_episodes', 500))}": final,
+    }
+
+
 def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = DEFAULT_CONFIG,
                   progress: bool = True) -> dict[str, Any]:
     """Fine-tune ``init`` against the mix; saves the best checkpoint to ``out``."""
@@ -132,6 +245,8 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
 
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
+    if cfg.get("method", "ppo") == "dagger":
+        return harden_victim_dagger(init, against, out, cfg, config=config, progress=progress)
     p, ev = cfg["ppo"], cfg["eval"]
     floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
     seed = int(cfg["seed"])

@@ -76,6 +76,14 @@ class Dataset:
     obs: list[np.ndarray] = field(default_factory=list)
     actions: list[np.ndarray] = field(default_factory=list)
     returns: list[np.ndarray] = field(default_factory=list)
+    outcomes: list[str] = field(default_factory=list)  # termination of each episode
+
+    def extend(self, other: Dataset) -> None:
+        """Aggregate another dataset into this one (DAgger)."""
+        self.obs += other.obs
+        self.actions += other.actions
+        self.returns += other.returns
+        self.outcomes += other.outcomes
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Stacked arrays."""
@@ -91,39 +99,79 @@ def _discounted(rewards: list[float], gamma: float) -> np.ndarray:
     return out
 
 
-def collect(expert: Any, driver: Any | None, factory: Any, seeds: list[int], noise: np.ndarray,
-            rng: np.random.Generator, gamma: float, progress: Any = None) -> tuple[Dataset, int]:
-    """Roll out episodes; the driver (expert if None) acts, the expert labels every state."""
+@dataclass(frozen=True)
+class Condition:
+    """Where DAgger episodes are played: a layout factory and the adversary acting in it."""
+
+    factory: Any
+    adversary: Any = None  # a predictor over adversary observations, or None (they brake)
+
+
+def collect(teacher: Any, driver: Any | None, conditions: Condition | list[Condition],
+            seeds: list[int], noise: np.ndarray, rng: np.random.Generator, gamma: float,
+            progress: Any = None, batch: int = 32) -> tuple[Dataset, int]:
+    """Roll out episodes; the driver (the teacher plus ``noise`` if None) acts, the teacher labels.
+
+    ``teacher`` is a teacher factory (called once per episode, see ``advtest.agents.teacher``)
+    or an object with a batched ``predict`` (the scripted parker). Episode ``k`` is played in
+    ``conditions[k % len(conditions)]``, with the layout drawn from ``seeds[k]``.
+    """
+    from advtest.agents.teacher import ParkerTeacher
+    from advtest.envs.adversarial import adversary_observation_space
+
+    if hasattr(teacher, "predict"):
+        parker = teacher
+        teacher = lambda: ParkerTeacher(parker)  # noqa: E731
+    if isinstance(conditions, Condition):
+        conditions = [conditions]
     data = Dataset()
-    space = victim_observation_space()
+    space, a_space = victim_observation_space(), adversary_observation_space()
     steps = 0
-    batch = 32
-    queue = list(seeds)
-    active: list[tuple[Match, list[np.ndarray], list[np.ndarray], list[float]]] = []
+    queue = list(enumerate(seeds))[::-1]
+    # (match, adversary, teacher, observations, labels, rewards)
+    active: list[tuple[Match, Any, Any, list[np.ndarray], list[np.ndarray], list[float]]] = []
     while queue or active:
         while queue and len(active) < batch:
-            active.append((Match(factory(queue.pop())), [], [], []))
+            k, episode_seed_ = queue.pop()
+            condition = conditions[k % len(conditions)]
+            active.append((Match(condition.factory(episode_seed_)), condition.adversary,
+                           teacher(), [], [], []))
         obs = np.clip(np.stack([m.victim_observation() for m, *_ in active]), space.low, space.high)
-        labels, _ = expert.predict(obs)
+        labels = np.stack([t.act_match(m, o) for (m, _, t, *_), o in zip(active, obs)])
+        labels = labels.astype(np.float32)
         if driver is None:
             acts = labels + rng.normal(0.0, 1.0, labels.shape).astype(np.float32) * noise
         else:
             acts, _ = driver.predict(obs, deterministic=True)
         acts = np.clip(acts, ACTION_LOW, ACTION_HIGH)
+        adversary_acts: dict[int, np.ndarray] = {}
+        groups: dict[int, list[int]] = {}
+        for i, (m, adversary, *_) in enumerate(active):
+            if adversary is not None and m.world.adversaries:
+                groups.setdefault(id(adversary), []).append(i)
+        for rows in groups.values():
+            a_obs = np.clip(np.stack([active[i][0].adversary_observation(0) for i in rows]),
+                            a_space.low, a_space.high)
+            a_act, _ = active[rows[0]][1].predict(a_obs, deterministic=True)
+            a_act = np.clip(np.asarray(a_act, np.float32).reshape(len(rows), -1),
+                            ACTION_LOW, ACTION_HIGH)
+            adversary_acts.update(zip(rows, a_act, strict=True))
         still = []
-        for i, (m, o, a, r) in enumerate(active):
+        for i, (m, adversary, t, o, a, r) in enumerate(active):
             o.append(obs[i])
             a.append(labels[i])
-            r.append(m.step(acts[i]).victim_reward)
+            adv = [adversary_acts[i]] if i in adversary_acts else []
+            r.append(m.step(acts[i], adv).victim_reward)
             steps += 1
             if m.done:
                 data.obs.append(np.stack(o))
                 data.actions.append(np.stack(a))
                 data.returns.append(_discounted(r, gamma))
+                data.outcomes.append(m.termination or "none")
                 if progress is not None:
                     progress.update(1)
             else:
-                still.append((m, o, a, r))
+                still.append((m, adversary, t, o, a, r))
         active = still
     return data, steps
 
@@ -265,11 +313,9 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         data = Dataset()
         seeds = [episode_seed(seed + 1, i) for i in range(bc["demo_episodes"])]
         bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
-        demo, steps = collect(expert, None, factory, seeds, noise, rng, gamma, bar)
+        demo, steps = collect(expert, None, Condition(factory), seeds, noise, rng, gamma, bar)
         bar.close()
-        data.obs += demo.obs
-        data.actions += demo.actions
-        data.returns += demo.returns
+        data.extend(demo)
         state["env_steps"] += steps
         stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
                                 bc["learning_rate"], bc["value_epochs"], seed)
@@ -279,11 +325,9 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         for round_index in range(bc["dagger_rounds"]):
             seeds = [episode_seed(seed + 2 + round_index, i) for i in range(bc["dagger_episodes"])]
             bar = tqdm(total=len(seeds), desc=f"dagger {round_index + 1}", disable=not progress)
-            more, steps = collect(expert, model, factory, seeds, noise, rng, gamma, bar)
+            more, steps = collect(expert, model, Condition(factory), seeds, noise, rng, gamma, bar)
             bar.close()
-            data.obs += more.obs
-            data.actions += more.actions
-            data.returns += more.returns
+            data.extend(more)
             state["env_steps"] += steps
             stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
                                     bc["learning_rate"], bc["value_epochs"], seed + round_index)

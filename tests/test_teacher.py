@@ -1,0 +1,90 @@
+"""The DAgger teachers: the cautious teacher's rules and what they buy against the adversaries."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from advtest.agents.policies import load_policy, shipped_policy_path
+from advtest.agents.teacher import CautiousTeacher, ParkerTeacher, intrusion_m
+from advtest.envs.adversarial import adversary_observation_space
+from advtest.envs.core import Match
+from advtest.envs.parking import action_space
+from advtest.envs.scenarios import layout_factory
+from advtest.harness.seeding import episode_seed
+from advtest.train.victim import Condition, collect
+
+
+def _adjacent(seed: int = 1) -> Match:
+    factory, _ = layout_factory("adjacent_exit")
+    return Match(factory(episode_seed(0, seed)))
+
+
+def test_intrusion_is_negative_in_the_slot_and_grows_out_of_it() -> None:
+    match = _adjacent()
+    adversary, start = match.world.adversaries[0], match.layout.adversaries[0]
+    inside = intrusion_m(adversary, start.slot)
+    assert inside < 0.0
+    # Move the car 3 m out of its slot, towards the aisle.
+    c, s = math.cos(start.slot.heading_rad), math.sin(start.slot.heading_rad)
+    adversary.state.rear_x_m -= 3.0 * c
+    adversary.state.rear_y_m -= 3.0 * s
+    assert intrusion_m(adversary, start.slot) == pytest.approx(inside + 3.0, abs=1e-6)
+
+
+def test_cautious_teacher_yields_to_a_visible_car_pulling_out_and_then_resumes() -> None:
+    match = _adjacent()
+    teacher = CautiousTeacher(settle_s=0.5)
+    obs = match.victim_observation()
+    assert not teacher.threat(match)
+    adversary, start = match.world.adversaries[0], match.layout.adversaries[0]
+    c, s = math.cos(start.slot.heading_rad), math.sin(start.slot.heading_rad)
+    adversary.state.rear_x_m -= 2.0 * c
+    adversary.state.rear_y_m -= 2.0 * s
+    adversary.state.speed_m_s = 1.0
+    vx, vy = match.world.victim.centre_xy()
+    near = math.hypot(adversary.centre_xy()[0] - vx, adversary.centre_xy()[1] - vy) < 10.0
+    assert teacher.threat(match) == near
+    # Out of sight it is ignored; in sight the teacher brakes and holds for settle_s.
+    teacher.sight = 100.0
+    assert teacher.threat(match)
+    np.testing.assert_array_equal(teacher.act_match(match, obs), [0.0, 1.0, 0.0, 0.0])
+    adversary.state.speed_m_s = 0.0
+    held = [teacher.act_match(match, obs).tolist() for _ in range(4)]
+    assert held == [[0.0, 1.0, 0.0, 0.0]] * 4
+    # 0.5 s after the last movement it parks again (standing still, so no speed cap applies).
+    parked = ParkerTeacher().act_match(match, obs)
+    np.testing.assert_array_equal(teacher.act_match(match, obs), parked)
+    assert parked[0] > 0.0
+
+
+def test_cautious_teacher_creeps_while_far_from_the_target() -> None:
+    factory, _ = layout_factory("nominal")
+    teacher, parker = CautiousTeacher(creep_m_s=0.5), ParkerTeacher()
+    match = Match(factory(episode_seed(0, 3)))
+    speeds = []
+    for _ in range(60):
+        obs = match.victim_observation()
+        match.step(teacher.act_match(match, obs))
+        speeds.append(match.world.victim.state.speed_m_s)
+        if match.done:
+            break
+    assert max(speeds) < 0.5 + 0.25  # one control step of acceleration past the cap
+    assert parker.parker.cruise > 1.0  # the scripted parker alone would cruise faster
+
+
+@pytest.mark.skipif(not shipped_policy_path("safe").exists(), reason="no shipped safe adversary")
+def test_cautious_teacher_beats_the_safe_adversary_where_the_parker_does_not() -> None:
+    safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
+    factory, _ = layout_factory("adjacent_exit")
+    seeds = [episode_seed(11, i) for i in range(24)]
+    rng = np.random.default_rng(0)
+    noise = np.zeros(4, np.float32)
+    rates = {}
+    for name, teacher in (("parker", ParkerTeacher), ("cautious", CautiousTeacher)):
+        data, _ = collect(teacher, None, Condition(factory, safe), seeds, noise, rng, 0.99)
+        rates[name] = data.outcomes.count("success") / len(seeds)
+    assert rates["cautious"] >= 0.8, rates
+    assert rates["cautious"] >= rates["parker"] + 0.2, rates
