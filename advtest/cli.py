@@ -120,6 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rounds", type=_positive, default=2)
     p.add_argument("--victim", type=Path, default=Path("policies/victim.zip"))
     p.add_argument("--out", type=Path, default=Path("reports/hardening"))
+    p.add_argument("--config", type=Path, default=Path("configs/hardening_rounds.yaml"),
+                   help="victim fine-tuning and fresh-adversary settings of every round")
     p.add_argument("--no-progress", action="store_true")
 
     p = sub.add_parser("bench", help="benchmarks against highway-env parking-v0")
@@ -229,7 +231,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "harden":
         from advtest.train.hardening import harden_rounds_command
 
-        return harden_rounds_command(args.rounds, args.victim, args.out,
+        return harden_rounds_command(args.rounds, args.victim, args.out, config=args.config,
                                      progress=not args.no_progress)
     if args.command == "bench":
         from advtest.bench import main as bench_main

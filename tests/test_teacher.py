@@ -62,29 +62,30 @@ def test_cautious_teacher_yields_to_a_visible_car_pulling_out_and_then_resumes()
 
 def test_cautious_teacher_creeps_while_far_from_the_target() -> None:
     factory, _ = layout_factory("nominal")
-    teacher, parker = CautiousTeacher(creep_m_s=0.5), ParkerTeacher()
+    teacher = CautiousTeacher(creep_m_s=0.5, band_m=10.5)
     match = Match(factory(episode_seed(0, 3)))
-    speeds = []
-    for _ in range(60):
-        obs = match.victim_observation()
-        match.step(teacher.act_match(match, obs))
-        speeds.append(match.world.victim.state.speed_m_s)
-        if match.done:
-            break
-    assert max(speeds) < 0.5 + 0.25  # one control step of acceleration past the cap
-    assert parker.parker.cruise > 1.0  # the scripted parker alone would cruise faster
+    far, near = [], []
+    while not match.done:
+        distance = match.victim_errors()[0]
+        match.step(teacher.act_match(match, match.victim_observation()))
+        (far if distance > 10.5 else near).append(match.world.victim.state.speed_m_s)
+    assert len(far) > 20 and near
+    # At most one control step of acceleration (0.2 m/s) past the cap while far.
+    assert max(far) <= 0.5 + 0.2 + 1e-6, max(far)
+    assert max(near) > 0.9  # then it drives at the parker's speeds
+    assert match.termination == "success"
 
 
 @pytest.mark.skipif(not shipped_policy_path("safe").exists(), reason="no shipped safe adversary")
 def test_cautious_teacher_beats_the_safe_adversary_where_the_parker_does_not() -> None:
     safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
     factory, _ = layout_factory("adjacent_exit")
-    seeds = [episode_seed(11, i) for i in range(24)]
+    seeds = [episode_seed(11, i) for i in range(60)]
     rng = np.random.default_rng(0)
     noise = np.zeros(4, np.float32)
     rates = {}
     for name, teacher in (("parker", ParkerTeacher), ("cautious", CautiousTeacher)):
         data, _ = collect(teacher, None, Condition(factory, safe), seeds, noise, rng, 0.99)
         rates[name] = data.outcomes.count("success") / len(seeds)
-    assert rates["cautious"] >= 0.8, rates
-    assert rates["cautious"] >= rates["parker"] + 0.2, rates
+    assert rates["cautious"] >= 0.85, rates
+    assert rates["cautious"] >= rates["parker"] + 0.15, rates

@@ -140,6 +140,7 @@ def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
                                           progress=False) == 0
     assert sha256_of(work / "best.zip") == before
     assert len((work / "curve.csv").read_text().splitlines()) == len(rows)
+    assert (tmp_path / "curves" / "hardened_curve.svg").exists()
 
 
 @pytest.mark.skipif(not shipped_policy_path("victim_hardened").exists(),
@@ -157,3 +158,26 @@ def test_shipped_hardened_victim_meets_its_bars() -> None:
     # the manifest describes (or the simulator changed under it).
     assert evaluate_victim(victim, "adjacent_exit", 40, seed=4242, adversary=safe).success_rate >= 0.65
     assert evaluate_victim(victim, "nominal", 40, seed=4243).success_rate >= 0.85
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
+def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatch) -> None:
+    import json
+
+    from advtest.train.hardening import harden_rounds_command
+
+    adversary_config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
+    config = _write(tmp_path / "rounds.yaml",
+                    {**TINY_HARDENING, "adversary_config": str(adversary_config)})
+    out = tmp_path / "hardening"
+    assert harden_rounds_command(1, shipped_policy_path("victim"), out, config=config,
+                                 progress=False) == 0
+    rows = json.loads((out / "rounds.json").read_text())
+    assert [r["round"] for r in rows] == [1]
+    assert rows[0]["victim_training"]["method"].startswith("DAgger")
+    for key in ("success_vs_fresh_adversary_before", "success_vs_fresh_adversary_after",
+                "nominal_success_after"):
+        assert 0.0 <= rows[0][key] <= 1.0
+    report = (out / "report.md").read_text()
+    assert "| 1 |" in report and "DAgger" in report
+    assert (out / "round1" / "victim.zip").exists() and (out / "round1" / "adversary.zip").exists()

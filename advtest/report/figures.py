@@ -464,7 +464,7 @@ def _curve_point(point: Any) -> tuple[float, float, dict[str, float]]:
     return float(steps), float(rate), by_alignment
 
 
-def _training_curve(points: Sequence[Any], title: str) -> Figure:
+def _training_curve(points: Sequence[Any], title: str, main_label: str = "all") -> Figure:
     parsed = sorted((_curve_point(p) for p in points), key=lambda p: p[0])
     if not parsed:
         raise ValueError("training_curve_figure needs at least one point")
@@ -477,9 +477,11 @@ def _training_curve(points: Sequence[Any], title: str) -> Figure:
         color="#2b83ba",
         markersize=3,
         linewidth=1.8,
-        label="all",
+        label=_plain(main_label),
     )
-    styles = {"front": ("#1a9641", "--"), "rear": ("#d7191c", ":")}
+    styles = {"front": ("#1a9641", "--"), "rear": ("#d7191c", ":"),
+              "zero-sum": ("#d7191c", ":"), "random": ("#fdae61", "-."),
+              "nominal": ("#1a9641", "--")}
     names = sorted({name for p in parsed for name in p[2]})
     for name in names:
         series = [(p[0], 100.0 * p[2][name]) for p in parsed if name in p[2]]
@@ -520,7 +522,8 @@ def training_curve_figure(points: Sequence[Any], title: str = "Victim training")
 
 @_styled
 def write_training_curve(
-    points: Sequence[Any], out_path: Path | str, title: str = "Victim training"
+    points: Sequence[Any], out_path: Path | str, title: str = "Victim training",
+    main_label: str = "all",
 ) -> Path:
     """Write :func:`training_curve_figure`'s plot to ``.svg`` or ``.png`` (by suffix).
 
@@ -528,7 +531,7 @@ def write_training_curve(
         ValueError: If the suffix is neither ``.svg`` nor ``.png``.
     """
     out_path = _figure_path(out_path)
-    return _write(_training_curve(points, title), out_path)
+    return _write(_training_curve(points, title, main_label), out_path)
 
 
 def write_svg(svg: str, out_path: Path) -> Path:

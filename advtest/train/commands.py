@@ -62,7 +62,8 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     return 0
 
 
-def harden_victim_command(init: Path | None, against: str, out: Path,
+def harden_victim_command(init: Path | None, against: str, out: Path, *,
+                          config: Path = Path("configs/hardening.yaml"),
                           progress: bool = True) -> int:
     """Fine-tune a victim against a mix of adversaries and the nominal scenario."""
     from advtest.train.curves import DEFAULT_OUT
@@ -79,7 +80,12 @@ def harden_victim_command(init: Path | None, against: str, out: Path,
         "command": f"advtest train victim --init {init} --against {against} --config {config} "
                    f"--out {out}",
         **summary})
-    DEFAULT_OUT.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(work_curve, summary["curve"])
+    if summary.get("method") == "dagger":
+        from advtest.train.curves import publish_hardening_curve
+
+        publish_hardening_curve(work_curve, DEFAULT_OUT, name=out.stem)
+    else:
+        DEFAULT_OUT.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(work_curve, summary["curve"])
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0

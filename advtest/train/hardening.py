@@ -32,6 +32,7 @@ from advtest.train.common import (
 )
 
 DEFAULT_CONFIG = Path("configs/hardening.yaml")
+ROUNDS_CONFIG = Path("configs/hardening_rounds.yaml")
 NOMINAL_FLOOR = 0.95
 
 
@@ -316,8 +317,20 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     }
 
 
+def _training_settings(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The victim fine-tuning settings a hardening report states."""
+    if cfg.get("method", "ppo") == "dagger":
+        d = cfg["dagger"]
+        return {"method": "DAgger from the cautious teacher", "rounds": d["rounds"],
+                "episodes per round": d["episodes"], "epochs": d["epochs"],
+                "learning rate": d["learning_rate"]}
+    p = cfg["ppo"]
+    return {"method": "PPO", "steps": p["total_timesteps"], "learning rate": p["learning_rate"],
+            "clip": p["clip_range"], "log-std": p["log_std_init"]}
+
+
 def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: bool = True,
-                          config: Path = DEFAULT_CONFIG) -> int:
+                          config: Path = ROUNDS_CONFIG) -> int:
     """``advtest harden``: rounds of fresh adversary, then victim fine-tuning; a report."""
     from advtest.train.adversary import evaluate_pair, train_adversary
     from advtest.train.victim import evaluate_victim
@@ -361,8 +374,7 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             "nominal_success_after": nominal.success_rate,
             "episodes": cfg["eval"]["episodes"],
             "config": str(config),
-            "victim_ppo": {k: cfg["ppo"][k] for k in ("total_timesteps", "learning_rate",
-                                                      "clip_range", "log_std_init")},
+            "victim_training": _training_settings(cfg),
             "adversary_config": str(cfg["adversary_config"]),
         })
         rows_path.write_text(json.dumps(rows, indent=1))
@@ -386,11 +398,9 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
         lo, hi = wilson_interval(round(rate * n), n)
         return f"{rate:.1%} [{lo:.1%}, {hi:.1%}]"
 
-    if rows and "victim_ppo" in rows[-1]:
-        ppo = rows[-1]["victim_ppo"]
-        lines[3:3] = [f"Settings: `{rows[-1]['config']}` (victim fine-tuning: "
-                      f"{ppo['total_timesteps']} steps, learning rate {ppo['learning_rate']}, "
-                      f"clip {ppo['clip_range']}, log-std {ppo['log_std_init']}); fresh "
+    if rows and "victim_training" in rows[-1]:
+        settings = ", ".join(f"{k} {v}" for k, v in rows[-1]["victim_training"].items())
+        lines[3:3] = [f"Settings: `{rows[-1]['config']}` (victim fine-tuning: {settings}); fresh "
                       f"adversaries: `{rows[-1]['adversary_config']}`.", ""]
     for row in rows:
         n = row["episodes"]
