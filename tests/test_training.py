@@ -181,3 +181,8 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
     report = (out / "report.md").read_text()
     assert "| 1 |" in report and "DAgger" in report
     assert (out / "round1" / "victim.zip").exists() and (out / "round1" / "adversary.zip").exists()
+    # Resuming with another config is refused (the rounds would mix two runs).
+    other = _write(tmp_path / "other.yaml", {**TINY_HARDENING,
+                                             "adversary_config": str(adversary_config)})
+    with pytest.raises(ValueError, match="another run"):
+        harden_rounds_command(2, shipped_policy_path("victim"), out, config=other, progress=False)

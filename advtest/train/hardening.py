@@ -339,6 +339,12 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
     out.mkdir(parents=True, exist_ok=True)
     rows_path = out / "rounds.json"
     rows: list[dict[str, Any]] = json.loads(rows_path.read_text()) if rows_path.exists() else []
+    stale = sorted({str(row.get("config")) for row in rows} - {str(config)})
+    if stale or (rows and rows[0]["victim_before"] != str(victim)):
+        raise ValueError(
+            f"{rows_path} holds rounds of another run (config {', '.join(stale) or rows[0]['config']}, "
+            f"victim {rows[0]['victim_before']}); resume with the same --config and --victim, or "
+            "choose a fresh --out")
     current = victim
     for r in range(1, rounds + 1):
         round_dir = out / f"round{r}"
