@@ -167,8 +167,10 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
     from advtest.train.hardening import harden_rounds_command
 
     adversary_config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
+    # demo_episodes 0: the student drives from the first DAgger round.
     config = _write(tmp_path / "rounds.yaml",
-                    {**TINY_HARDENING, "adversary_config": str(adversary_config)})
+                    {**TINY_HARDENING, "adversary_config": str(adversary_config),
+                     "dagger": {**TINY_HARDENING["dagger"], "demo_episodes": 0}})
     out = tmp_path / "hardening"
     assert harden_rounds_command(1, shipped_policy_path("victim"), out, config=config,
                                  progress=False) == 0

@@ -138,7 +138,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     """Hardening by DAgger from the cautious teacher (``method: dagger`` in the config).
 
     Round 0 lets the teacher drive (with DART-style action noise) in every condition of the
-    mix; each later round lets the current student drive and the teacher label every state it
+    mix (skipped with ``demo_episodes: 0``); each later round lets the current student drive and the teacher label every state it
     visits. After each round the student (initialised from ``init``) is fitted to all data so far
     and evaluated in every condition; the best scoring round is kept (nominal success must stay
     >= the floor). Each round's data and model are kept in ``<out>.work/`` and a rerun resumes.
@@ -190,10 +190,13 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     noise = np.asarray(d["action_noise"], dtype=np.float32)
     rng = np.random.default_rng(seed + int(state["rounds_done"]))
     for r in range(int(state["rounds_done"]), int(d["rounds"]) + 1):
-        n = int(d["demo_episodes"] if r == 0 else d["episodes"])
+        # Round 0 is teacher-driven unless demo_episodes is 0 (a student that already
+        # yields, e.g. a hardened victim hardened further, drives from the start).
+        demo = r == 0 and int(d["demo_episodes"]) > 0
+        n = int(d["demo_episodes"] if demo else d["episodes"])
         seeds = [episode_seed(seed + 10 + r, i) for i in range(n)]
         bar = tqdm(total=n, desc=f"dagger round {r}", disable=not progress)
-        more, steps = collect(teacher, None if r == 0 else model, conditions, seeds, noise, rng,
+        more, steps = collect(teacher, None if demo else model, conditions, seeds, noise, rng,
                               float(d.get("gamma", 0.99)), bar)
         bar.close()
         obs, actions, returns = more.arrays()
