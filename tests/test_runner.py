@@ -87,7 +87,7 @@ def test_unwritable_out_is_a_clear_error(tmp_path: Path) -> None:
 def test_replay_command_reproduces_an_episode(reference: Path, tmp_path: Path) -> None:
     record = read_records(reference)[21]
     command = replay_command(record)
-    assert f"--seed 3 --episode 21" in command
+    assert "--seed 3 --episode 21" in command
     replayed = run_command(ADJ, victim="scripted", adversary="random", episodes=1, seed=3,
                            workers=1, backend="local", out=tmp_path, resume=False, address=None,
                            episode=21, progress=False)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from advtest.scenario import ScenarioError, load_scenario, sample_layout
@@ -451,8 +451,6 @@ poses = st.tuples(
 def test_ray_cast_matches_brute_force_reference(seed, pose, adversary_heading, max_range_m):
     x, y, heading = pose
     sensor = RangeSensor(n_rays=16, max_range_m=max_range_m)
-    angles = heading + np.arange(16) * (2.0 * math.pi / 16)
-    # An exactly axis-aligned ray on an edge line of a wall is the degenerate case pinned by
     # Exactly-axis-aligned rays are covered by test_ray_grazing_a_box_edge_sees_it.
     world = World(sample_layout(ADJACENT_EXIT, seed), sensor)
     adversary = world.adversaries[0]

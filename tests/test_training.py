@@ -131,7 +131,8 @@ def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
     assert entry["against"] == ["random", "none"] and entry["env_steps"] > 0
     assert set(entry["eval_4"]) == {"random", "none"}
     rows = (tmp_path / "curves" / "hardened_curve.csv").read_text().splitlines()
-    assert rows[0].startswith("round,") and [r.split(",")[0] for r in rows[1:]] == ["init", "0", "1"]
+    assert rows[0].startswith("round,")
+    assert [r.split(",")[0] for r in rows[1:]] == ["init", "0", "1"]
     work = out.with_suffix(".work")
     assert (work / "data0.npz").exists() and (work / "data1.npz").exists()
     # A rerun resumes the finished run: no new round, the same kept weights.
@@ -156,7 +157,8 @@ def test_shipped_hardened_victim_meets_its_bars() -> None:
     safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
     # Fresh seeds, few episodes: well below the bar only if the shipped file is not the one
     # the manifest describes (or the simulator changed under it).
-    assert evaluate_victim(victim, "adjacent_exit", 40, seed=4242, adversary=safe).success_rate >= 0.65
+    against_safe = evaluate_victim(victim, "adjacent_exit", 40, seed=4242, adversary=safe)
+    assert against_safe.success_rate >= 0.65, against_safe
     assert evaluate_victim(victim, "nominal", 40, seed=4243).success_rate >= 0.85
 
 

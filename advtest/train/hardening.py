@@ -138,10 +138,11 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     """Hardening by DAgger from the cautious teacher (``method: dagger`` in the config).
 
     Round 0 lets the teacher drive (with DART-style action noise) in every condition of the
-    mix (skipped with ``demo_episodes: 0``); each later round lets the current student drive and the teacher label every state it
-    visits. After each round the student (initialised from ``init``) is fitted to all data so far
-    and evaluated in every condition; the best scoring round is kept (nominal success must stay
-    >= the floor). Each round's data and model are kept in ``<out>.work/`` and a rerun resumes.
+    mix (skipped with ``demo_episodes: 0``); each later round lets the current student drive
+    and the teacher label every state it visits. After each round the student (initialised
+    from ``init``) is fitted to all data so far and evaluated in every condition; the best
+    scoring round is kept (nominal success must stay >= the floor). Each round's data and
+    model are kept in ``<out>.work/`` and a rerun resumes.
     """
     import functools
 
@@ -344,8 +345,9 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
     rows: list[dict[str, Any]] = json.loads(rows_path.read_text()) if rows_path.exists() else []
     stale = sorted({str(row.get("config")) for row in rows} - {str(config)})
     if stale or (rows and rows[0]["victim_before"] != str(victim)):
+        configs = ", ".join(stale) or rows[0]["config"]
         raise ValueError(
-            f"{rows_path} holds rounds of another run (config {', '.join(stale) or rows[0]['config']}, "
+            f"{rows_path} holds rounds of another run (config {configs}, "
             f"victim {rows[0]['victim_before']}); resume with the same --config and --victim, or "
             "choose a fresh --out")
     current = victim

@@ -137,7 +137,7 @@ def collect(teacher: Any, driver: Any | None, conditions: Condition | list[Condi
             active.append((Match(condition.factory(episode_seed_)), condition.adversary,
                            teacher(), [], [], []))
         obs = np.clip(np.stack([m.victim_observation() for m, *_ in active]), space.low, space.high)
-        labels = np.stack([t.act_match(m, o) for (m, _, t, *_), o in zip(active, obs)])
+        labels = np.stack([t.act_match(m, o) for (m, _, t, *_), o in zip(active, obs, strict=True)])
         labels = labels.astype(np.float32)
         if driver is None:
             acts = labels + rng.normal(0.0, 1.0, labels.shape).astype(np.float32) * noise
