@@ -179,6 +179,8 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
     rows = json.loads((out / "rounds.json").read_text())
     assert [r["round"] for r in rows] == [1]
     assert rows[0]["victim_training"]["method"].startswith("DAgger")
+    assert rows[0]["population"] == [str(out / "round1" / "adversary.zip")]
+    assert rows[0]["kept_dagger_round"] in (-1, 0, 1)
     for key in ("success_vs_fresh_adversary_before", "success_vs_fresh_adversary_after",
                 "nominal_success_after"):
         assert 0.0 <= rows[0][key] <= 1.0

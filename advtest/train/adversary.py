@@ -56,8 +56,12 @@ def _reward_mode(reward: str) -> str:
 
 
 def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | None,
-                    victim: str, scenario: str, progress: bool = True) -> dict[str, Any]:
-    """Train (or resume) one adversary; returns the summary for its manifest entry."""
+                    victim: str, scenario: str, progress: bool = True,
+                    seed_offset: int = 0) -> dict[str, Any]:
+    """Train (or resume) one adversary; returns the summary for its manifest entry.
+
+    ``seed_offset`` is added to the config's seed (each ``advtest harden`` round its own).
+    """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
@@ -72,7 +76,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     mode = _reward_mode(reward)
     p = cfg["ppo"]
     ev = cfg["eval"]
-    seed = int(cfg["seed"])
+    seed = int(cfg["seed"]) + seed_offset
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
     state = RunState(work / "state.json", steps=0)

@@ -360,8 +360,9 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             continue
         adversary = round_dir / "adversary.zip"
         train_adversary("zero-sum", Path(cfg["adversary_config"]), adversary, init=None,
-                        victim=str(current), scenario="adjacent_exit", progress=progress)
-        from advtest.agents.policies import load_policy
+                        victim=str(current), scenario="adjacent_exit", progress=progress,
+                        seed_offset=r - 1)
+        from advtest.agents.policies import load_policy, shipped_policy_path
         from advtest.envs.adversarial import adversary_observation_space
         from advtest.envs.parking import action_space, victim_observation_space
 
@@ -372,17 +373,28 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
         fresh = load(adversary, adversary_observation_space())
         before = evaluate_pair(before_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
         hardened = round_dir / "victim.zip"
-        harden_victim(current, [str(adversary), "none"], hardened, config=config,
-                      progress=progress)
+        # The victim trains against every round's fresh adversary so far (a growing
+        # population, so that it does not forget earlier attacks) and the nominal lot.
+        population = [str(out / f"round{k}" / "adversary.zip") for k in range(1, r + 1)]
+        summary = harden_victim(current, [*population, "none"], hardened, config=config,
+                                progress=progress)
         after_v = load(hardened, victim_observation_space())
         after = evaluate_pair(after_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
         nominal = evaluate_victim(after_v, "nominal", cfg["eval"]["episodes"], 98)
+        shipped_safe = None
+        if shipped_policy_path("safe").exists():
+            safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
+            shipped_safe = evaluate_pair(after_v, safe, "adjacent_exit",
+                                         cfg["eval"]["episodes"], 97)["victim_success"]
         rows.append({
             "round": r, "victim_before": str(current), "adversary": str(adversary),
             "victim_after": str(hardened),
             "success_vs_fresh_adversary_before": before["victim_success"],
             "success_vs_fresh_adversary_after": after["victim_success"],
             "nominal_success_after": nominal.success_rate,
+            "shipped_safe_success_after": shipped_safe,
+            "kept_dagger_round": summary.get("best_round"),
+            "population": population,
             "episodes": cfg["eval"]["episodes"],
             "config": str(config),
             "victim_training": _training_settings(cfg),
@@ -400,10 +412,13 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
 
     lines = ["# Iterated hardening", "",
              "Each round trains a fresh zero-sum adversary against the current victim, then "
-             "fine-tunes the victim against it and the nominal scenario "
-             "(`advtest harden`). Success rates with Wilson 95% intervals.", "",
-             "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after |",
-             "|---|---|---|---|"]
+             "fine-tunes the victim against every round's fresh adversary so far and the nominal "
+             "scenario (`advtest harden`), keeping the best DAgger round, or the round's starting "
+             "victim when no round beats it. Success rates with Wilson 95% intervals, on fixed "
+             "seeds.", "",
+             "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after "
+             "| vs shipped safe, after | victim kept |",
+             "|---|---|---|---|---|---|"]
 
     def cell(rate: float, n: int) -> str:
         lo, hi = wilson_interval(round(rate * n), n)
@@ -415,7 +430,12 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
                       f"adversaries: `{rows[-1]['adversary_config']}`.", ""]
     for row in rows:
         n = row["episodes"]
+        safe = row.get("shipped_safe_success_after")
+        kept = row.get("kept_dagger_round")
+        kept_text = ("—" if kept is None else "start (no round better)" if kept < 0
+                     else f"DAgger round {kept}")
         lines.append(f"| {row['round']} | {cell(row['success_vs_fresh_adversary_before'], n)} | "
                      f"{cell(row['success_vs_fresh_adversary_after'], n)} | "
-                     f"{cell(row['nominal_success_after'], n)} |")
+                     f"{cell(row['nominal_success_after'], n)} | "
+                     f"{'—' if safe is None else cell(safe, n)} | {kept_text} |")
     (out / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
