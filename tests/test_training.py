@@ -182,7 +182,7 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
     assert rows[0]["population"] == [str(out / "round1" / "adversary.zip")]
     assert rows[0]["kept_dagger_round"] in (-1, 0, 1)
     for key in ("success_vs_fresh_adversary_before", "success_vs_fresh_adversary_after",
-                "nominal_success_after"):
+                "nominal_success_after", "teacher_success_vs_fresh_adversary"):
         assert 0.0 <= rows[0][key] <= 1.0
     report = (out / "report.md").read_text()
     assert "| 1 |" in report and "DAgger" in report

@@ -333,6 +333,25 @@ def _training_settings(cfg: dict[str, Any]) -> dict[str, Any]:
             "clip": p["clip_range"], "log-std": p["log_std_init"]}
 
 
+def _teacher_success(cfg: dict[str, Any], adversary: Any, episodes: int, seed: int) -> float:
+    """Success of the DAgger teacher itself (driving, no noise) against ``adversary``.
+
+    What the student imitates bounds what it can learn: this is that bound for a round.
+    """
+    import functools
+
+    from advtest.agents.teacher import CautiousTeacher
+    from advtest.harness.seeding import episode_seed
+    from advtest.train.victim import Condition, collect
+
+    factory, _ = layout_factory(cfg.get("adversarial_scenario", "adjacent_exit"))
+    seeds = [episode_seed(seed, i) for i in range(episodes)]
+    data, _ = collect(functools.partial(CautiousTeacher, **cfg.get("teacher", {})), None,
+                      Condition(factory, adversary), seeds, np.zeros(4, np.float32),
+                      np.random.default_rng(seed), 0.99)
+    return data.outcomes.count("success") / episodes
+
+
 def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: bool = True,
                           config: Path = ROUNDS_CONFIG) -> int:
     """``advtest harden``: rounds of fresh adversary, then victim fine-tuning; a report."""
@@ -381,6 +400,7 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
         after_v = load(hardened, victim_observation_space())
         after = evaluate_pair(after_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
         nominal = evaluate_victim(after_v, "nominal", cfg["eval"]["episodes"], 98)
+        teacher_rate = _teacher_success(cfg, fresh, cfg["eval"]["episodes"], 99)
         shipped_safe = None
         if shipped_policy_path("safe").exists():
             safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
@@ -393,6 +413,7 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             "success_vs_fresh_adversary_after": after["victim_success"],
             "nominal_success_after": nominal.success_rate,
             "shipped_safe_success_after": shipped_safe,
+            "teacher_success_vs_fresh_adversary": teacher_rate,
             "kept_dagger_round": summary.get("best_round"),
             "population": population,
             "episodes": cfg["eval"]["episodes"],
@@ -417,8 +438,8 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
              "victim when no round beats it. Success rates with Wilson 95% intervals, on fixed "
              "seeds.", "",
              "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after "
-             "| vs shipped safe, after | victim kept |",
-             "|---|---|---|---|---|---|"]
+             "| vs shipped safe, after | teacher vs fresh adversary | victim kept |",
+             "|---|---|---|---|---|---|---|"]
 
     def cell(rate: float, n: int) -> str:
         lo, hi = wilson_interval(round(rate * n), n)
@@ -432,10 +453,12 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
         n = row["episodes"]
         safe = row.get("shipped_safe_success_after")
         kept = row.get("kept_dagger_round")
+        teacher = row.get("teacher_success_vs_fresh_adversary")
         kept_text = ("—" if kept is None else "start (no round better)" if kept < 0
                      else f"DAgger round {kept}")
         lines.append(f"| {row['round']} | {cell(row['success_vs_fresh_adversary_before'], n)} | "
                      f"{cell(row['success_vs_fresh_adversary_after'], n)} | "
                      f"{cell(row['nominal_success_after'], n)} | "
-                     f"{'—' if safe is None else cell(safe, n)} | {kept_text} |")
+                     f"{'—' if safe is None else cell(safe, n)} | "
+                     f"{'—' if teacher is None else cell(teacher, n)} | {kept_text} |")
     (out / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
