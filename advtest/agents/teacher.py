@@ -18,9 +18,11 @@ out, with rules chosen so that what triggers them is visible in the victim's own
 3. resume: ``settle_s`` after the last such movement (inside the 0.5 s the stacked frames
    cover), go on parking with the scripted parker.
 
-Measured with this teacher driving (no student) over 100 fixed-seed episodes each: 96% success
-against the shipped safe adversary, 84% against the zero-sum one, 98% nominal (the scripted
-parker alone: 50%, 21%, 99%). A teacher that stops the moment the adversary moves, seen or not,
+Measured with each teacher driving itself (no student, no noise) over 100 fixed-seed episodes
+per condition (``python benchmarks/teacher_probe.py``): this teacher succeeds in 96% against the
+shipped safe adversary, 84% against the zero-sum one and 98% nominal; the scripted parker alone
+in 50%, 21% and 99%. A victim that only brakes is never rammed by either adversary (100 of 100
+episodes time out). A privileged teacher that stops the moment the adversary moves, seen or not,
 reaches 99-100% against both, but the victim cannot see a car 10-16 m away, so its labels would
 not be a function of what the student observes.
 """

@@ -447,8 +447,8 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
 
     if rows and "victim_training" in rows[-1]:
         settings = ", ".join(f"{k} {v}" for k, v in rows[-1]["victim_training"].items())
-        lines[3:3] = ["", f"Settings: `{rows[-1]['config']}` (victim fine-tuning: {settings}); fresh "
-                      f"adversaries: `{rows[-1]['adversary_config']}`.", ""]
+        lines[3:3] = ["", f"Settings: `{rows[-1]['config']}` (victim fine-tuning: {settings}); "
+                          f"fresh adversaries: `{rows[-1]['adversary_config']}`.", ""]
     for row in rows:
         n = row["episodes"]
         safe = row.get("shipped_safe_success_after")
