@@ -2,7 +2,10 @@
 # and the nominal scenario (weights below), keeping nominal success >= nominal_floor.
 # (A first run with learning rate 5e-5, clip 0.1 and log-std -1.6 did not move the victim at all
 # in 300k steps: success against safe stayed 54% at every evaluation.)
-# advtest train victim --init policies/victim.zip --against safe,zero-sum,none --out policies/victim_hardened.zip
+# Kept as the record of what did not work (success against safe stayed 52-55%); the shipped
+# hardened victim comes from configs/hardening.yaml (DAgger).
+# advtest train victim --init policies/victim.zip --against safe,zero-sum,none --config configs/hardening_ppo.yaml --out runs/victim_hardened_ppo.zip
+method: ppo
 seed: 21
 n_envs: 4
 nominal_scenario: nominal

@@ -192,3 +192,22 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
                                              "adversary_config": str(adversary_config)})
     with pytest.raises(ValueError, match="another run"):
         harden_rounds_command(2, shipped_policy_path("victim"), out, config=other, progress=False)
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
+def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
+    from advtest.train import commands
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    ppo = {**TINY_VICTIM["ppo"], "total_timesteps": 256, "learning_rate": 1e-4,
+           "log_std_init": -1.0}
+    config = _write(tmp_path / "ppo.yaml", {
+        "method": "ppo", "seed": 2, "n_envs": 1, "nominal_floor": 0.0, "ppo": ppo,
+        "eval": {"episodes": 2, "every": 256, "final_episodes": 2}})
+    out = tmp_path / "ppo_hardened.zip"
+    assert commands.harden_victim_command(shipped_policy_path("victim"), "random,none", out,
+                                          config=config, progress=False) == 0
+    entry = read_manifest(tmp_path)["ppo_hardened.zip"]
+    assert entry["method"] == "ppo" and entry["env_steps"] == 256
+    assert set(entry["eval_2"]) == {"random", "none"}
+    assert (tmp_path / "curves" / "ppo_hardened_curve.csv").exists()

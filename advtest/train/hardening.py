@@ -308,16 +308,18 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     vec.close()
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
-    final = evaluate_mix(best, mix, 500, 777)
+    final_episodes = int(ev.get("final_episodes", 500))
+    final = evaluate_mix(best, mix, final_episodes, 777)
     return {
         "init": str(init),
         "against": against,
         "config": str(config),
+        "method": "ppo",
         "env_steps": int(state["steps"]),
         "wall_time_s": round(state["wall_s"], 1),
         "net_arch": cfg.get("net_arch", [256, 256]),
         "curve": str(curve),
-        "eval_500": final,
+        f"eval_{final_episodes}": final,
     }
 
 
