@@ -230,7 +230,9 @@ def test_ctrl_c_leaves_a_consistent_prefix_and_resume_completes(tmp_path: Path,
                                                                 workers: int) -> None:
     scenario = _short_scenario(tmp_path, timeout_s=6)
     out = tmp_path / "run"
-    episodes = 40 * CHUNK  # far more than can finish before the interrupt
+    # Far more than can finish before the interrupt, even on a loaded machine (640 episodes
+    # took 9 s here and once finished before a starved test process sent its SIGINT).
+    episodes = 400 * CHUNK
     args = ["run", str(scenario), "--victim", "scripted", "--adversary", "random",
             "--episodes", str(episodes), "--seed", "4", "--workers", str(workers),
             "--out", str(out), "--no-progress"]
