@@ -219,10 +219,16 @@ def test_killed_worker_is_a_run_error_and_resume_completes_it(short: Path,
 # --------------------------------------------------------------------------- Ctrl-C
 
 
+def _default_sigint() -> None:
+    # As in a terminal: a test process started in the background by a non-interactive shell
+    # has SIGINT ignored, and a child would inherit that and never see the Ctrl-C.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _advtest(*args: str, **kwargs: Any) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "advtest.cli", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, **kwargs)
+                            start_new_session=True, preexec_fn=_default_sigint, **kwargs)
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -230,9 +236,7 @@ def test_ctrl_c_leaves_a_consistent_prefix_and_resume_completes(tmp_path: Path,
                                                                 workers: int) -> None:
     scenario = _short_scenario(tmp_path, timeout_s=6)
     out = tmp_path / "run"
-    # Far more than can finish before the interrupt, even on a loaded machine (640 episodes
-    # took 9 s here and once finished before a starved test process sent its SIGINT).
-    episodes = 400 * CHUNK
+    episodes = 40 * CHUNK  # far more than can finish before the interrupt
     args = ["run", str(scenario), "--victim", "scripted", "--adversary", "random",
             "--episodes", str(episodes), "--seed", "4", "--workers", str(workers),
             "--out", str(out), "--no-progress"]
