@@ -453,3 +453,18 @@ def test_report_renders_fast(tmp_path, study_records):
     start = time.perf_counter()
     write_reports(tmp_path, make_results(study_records), study_records)
     assert time.perf_counter() - start < 10.0
+
+
+def test_outcomes_table_gives_the_median_time_to_park_of_successes_only(tmp_path):
+    parked = make_condition(5, 3)
+    for record, duration in zip(parked, [8.0, 30.0, 12.0, 1.0, 2.0], strict=True):
+        record.duration_s = duration  # the two failures are short: they must not count
+    never = make_condition(3, 0)
+    records = {"training": parked, "zero-sum": never}
+    write_reports(tmp_path, make_results(records), records)
+    md = (tmp_path / "report.md").read_text()
+    assert_tables_well_formed(md)
+    assert "| training | 3 | 2 | 0 | 0 | 12.0 |" in md
+    assert "| zero-sum | 0 | 3 | 0 | 0 | — |" in md
+    html = (tmp_path / "report.html").read_text()
+    assert "Median time to park (s)" in html and '<td class="num">12.0</td>' in html

@@ -14,6 +14,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import re
+import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -205,6 +206,8 @@ class _ConditionView:
     failures_total: int = 0
     failures_hidden: int = 0
     outcomes: dict[str, int] = field(default_factory=dict)
+    #: Median simulated time of the successful episodes (s), "—" without any.
+    median_park_s: str = "—"
 
 
 def _has_adversary(info: Mapping[str, Any], records: Sequence[EpisodeRecord]) -> bool:
@@ -246,6 +249,9 @@ def _condition_views(
         )
         for termination in ("success", "victim_collision", "timeout", "policy_fault"):
             view.outcomes[termination] = sum(r.termination == termination for r in records)
+        park_times = [r.duration_s for r in records if r.success]
+        if park_times:
+            view.median_park_s = f"{statistics.median(park_times):.1f}"
         slug = _figure_slug(index, str(name))
         for record in _select_figure_records(records):
             outcome = "success" if record.success else record.termination.replace("_", " ")
