@@ -184,7 +184,9 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
     for key in ("success_vs_fresh_adversary_before", "success_vs_fresh_adversary_after",
                 "nominal_success_after", "teacher_success_vs_fresh_adversary"):
         assert 0.0 <= rows[0][key] <= 1.0
+    assert rows[0]["adversary_env_steps"] == 512 and rows[0]["victim_env_steps"] > 0
     report = (out / "report.md").read_text()
+    assert "512, " in report  # the fresh adversary's budget
     assert "| 1 |" in report and "DAgger" in report
     assert (out / "round1" / "victim.zip").exists() and (out / "round1" / "adversary.zip").exists()
     # Resuming with another config is refused (the rounds would mix two runs).

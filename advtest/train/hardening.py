@@ -380,9 +380,9 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             current = Path(done[0]["victim_after"])
             continue
         adversary = round_dir / "adversary.zip"
-        train_adversary("zero-sum", Path(cfg["adversary_config"]), adversary, init=None,
-                        victim=str(current), scenario="adjacent_exit", progress=progress,
-                        seed_offset=r - 1)
+        trained = train_adversary("zero-sum", Path(cfg["adversary_config"]), adversary,
+                                  init=None, victim=str(current), scenario="adjacent_exit",
+                                  progress=progress, seed_offset=r - 1)
         from advtest.agents.policies import load_policy, shipped_policy_path
         from advtest.envs.adversarial import adversary_observation_space
         from advtest.envs.parking import action_space, victim_observation_space
@@ -417,6 +417,10 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
             "shipped_safe_success_after": shipped_safe,
             "teacher_success_vs_fresh_adversary": teacher_rate,
             "kept_dagger_round": summary.get("best_round"),
+            "adversary_env_steps": trained["env_steps"],
+            "adversary_wall_time_s": trained["wall_time_s"],
+            "victim_env_steps": summary["env_steps"],
+            "victim_wall_time_s": summary["wall_time_s"],
             "population": population,
             "episodes": cfg["eval"]["episodes"],
             "config": str(config),
@@ -430,6 +434,11 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
     return 0
 
 
+def _budget(row: dict[str, Any], who: str) -> str:
+    steps, wall = row.get(f"{who}_env_steps"), row.get(f"{who}_wall_time_s")
+    return "—" if steps is None else f"{steps:,}, {wall:.0f} s"
+
+
 def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
     from advtest.metrics import wilson_interval
 
@@ -440,8 +449,9 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
              "victim when no round beats it. Success rates with Wilson 95% intervals, on fixed "
              "seeds.", "",
              "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after "
-             "| vs shipped safe, after | teacher vs fresh adversary | victim kept |",
-             "|---|---|---|---|---|---|---|"]
+             "| vs shipped safe, after | teacher vs fresh adversary | victim kept "
+             "| fresh adversary: env steps, wall | victim DAgger: env steps, wall |",
+             "|---|---|---|---|---|---|---|---|---|"]
 
     def cell(rate: float, n: int) -> str:
         lo, hi = wilson_interval(round(rate * n), n)
@@ -462,5 +472,6 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
                      f"{cell(row['success_vs_fresh_adversary_after'], n)} | "
                      f"{cell(row['nominal_success_after'], n)} | "
                      f"{'—' if safe is None else cell(safe, n)} | "
-                     f"{'—' if teacher is None else cell(teacher, n)} | {kept_text} |")
+                     f"{'—' if teacher is None else cell(teacher, n)} | {kept_text} | "
+                     f"{_budget(row, 'adversary')} | {_budget(row, 'victim')} |")
     (out / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
