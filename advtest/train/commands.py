@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
+from typing import Any
 
 from advtest.envs import PARKING_ID
+
+
+def _point_curve_at_published(summary: dict[str, Any], out: Path) -> Path:
+    """Rewrite ``summary["curve"]`` (the run's work CSV) to the published one; return the former."""
+    from advtest.train.curves import published_csv
+
+    work_curve = Path(summary["curve"])
+    summary["curve"] = str(published_csv(out.stem))
+    return work_curve
 
 
 def train_victim_command(config: Path, out: Path, init: Path | None = None,
@@ -16,8 +25,7 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
     from advtest.train.victim import train_victim
 
     summary = train_victim(config, out, init=init, progress=progress)
-    work_curve = Path(summary["curve"])
-    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
+    work_curve = _point_curve_at_published(summary, out)
     command = f"advtest train victim --config {config} --out {out}"
     if init is not None:
         command += f" --init {init}"
@@ -47,8 +55,7 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
 
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
-    work_curve = Path(summary["curve"])
-    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
+    work_curve = _point_curve_at_published(summary, out)
     command = f"advtest train adversary --reward {reward} --config {config} --out {out}"
     if init is not None:
         command += f" --init {init}"
@@ -73,19 +80,17 @@ def harden_victim_command(init: Path | None, against: str, out: Path, *,
     init = init or Path("policies/victim.zip")
     summary = harden_victim(init, [k.strip() for k in against.split(",") if k.strip()], out,
                             config=config, progress=progress)
-    work_curve = Path(summary["curve"])
-    summary["curve"] = str(DEFAULT_OUT / f"{out.stem}_curve.csv")
+    work_curve = _point_curve_at_published(summary, out)
     entry = write_manifest_entry(out, {
         "role": "victim", "env_id": PARKING_ID,
         "command": f"advtest train victim --init {init} --against {against} --config {config} "
                    f"--out {out}",
         **summary})
-    if summary.get("method") == "dagger":
-        from advtest.train.curves import publish_hardening_curve
+    from advtest.train.curves import copy_curve_csv, publish_hardening_curve
 
+    if summary.get("method") == "dagger":
         publish_hardening_curve(work_curve, DEFAULT_OUT, name=out.stem)
-    else:
-        DEFAULT_OUT.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(work_curve, summary["curve"])
+    else:  # the PPO run's curve has no figure of its own
+        copy_curve_csv(work_curve, DEFAULT_OUT, out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0

@@ -36,6 +36,17 @@ ROUNDS_CONFIG = Path("configs/hardening_rounds.yaml")
 NOMINAL_FLOOR = 0.95
 
 
+def _load_adversary(kind: str | Path | None) -> Any:
+    """The predictor of an adversary kind or zip, or None for ``none``/None."""
+    from advtest.agents.policies import load_policy
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.envs.parking import action_space
+
+    if kind in (None, "none"):
+        return None
+    return load_policy(str(kind), adversary_observation_space(), action_space()).predictor
+
+
 class HardeningEnv(ParkingEnv):
     """The victim learns; each episode draws (scenario, frozen adversary) from a mix.
 
@@ -45,18 +56,12 @@ class HardeningEnv(ParkingEnv):
 
     def __init__(self, mix: list[tuple[str, str | None, float]]) -> None:
         super().__init__(mix[0][0])
-        from advtest.agents.policies import load_policy
         from advtest.envs.adversarial import adversary_observation_space
-        from advtest.envs.parking import action_space
 
         self._mix = []
         for scenario, adversary, weight in mix:
             factory, _ = layout_factory(scenario)
-            predictor = None
-            if adversary not in (None, "none"):
-                predictor = load_policy(adversary, adversary_observation_space(),
-                                        action_space()).predictor
-            self._mix.append((factory, predictor, float(weight)))
+            self._mix.append((factory, _load_adversary(adversary), float(weight)))
         weights = np.array([w for *_, w in self._mix])
         self._p = weights / weights.sum()
         self._a_space = adversary_observation_space()
@@ -100,18 +105,12 @@ def _mix_from(against: list[str], cfg: dict[str, Any]) -> list[tuple[str, str | 
 def evaluate_mix(victim: Any, mix: list[tuple[str, str | None, float]], episodes: int,
                  seed: int) -> dict[str, float]:
     """Victim success per condition of the mix (keys: adversary kind, ``none``)."""
-    from advtest.agents.policies import load_policy
-    from advtest.envs.adversarial import adversary_observation_space
-    from advtest.envs.parking import action_space
     from advtest.train.victim import evaluate_victim
 
     out = {}
     for scenario, adversary, _ in mix:
-        predictor = None
-        if adversary not in (None, "none"):
-            predictor = load_policy(adversary, adversary_observation_space(),
-                                    action_space()).predictor
-        result = evaluate_victim(victim, scenario, episodes, seed, adversary=predictor)
+        result = evaluate_victim(victim, scenario, episodes, seed,
+                                 adversary=_load_adversary(adversary))
         out[adversary or "none"] = result.success_rate
     return out
 
@@ -123,14 +122,13 @@ def _score(result: dict[str, float], floor: float) -> float:
     return value if nominal >= floor else value - 1.0 - (floor - nominal)
 
 
-def _load_adversary(kind: str | None) -> Any:
-    from advtest.agents.policies import load_policy
-    from advtest.envs.adversarial import adversary_observation_space
-    from advtest.envs.parking import action_space
+def _teacher(cfg: dict[str, Any]) -> Any:
+    """The cautious teacher factory with the config's ``teacher`` settings."""
+    import functools
 
-    if kind in (None, "none"):
-        return None
-    return load_policy(kind, adversary_observation_space(), action_space()).predictor
+    from advtest.agents.teacher import CautiousTeacher
+
+    return functools.partial(CautiousTeacher, **cfg.get("teacher", {}))
 
 
 def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[str, Any], *,
@@ -144,13 +142,10 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     scoring round is kept (nominal success must stay >= the floor). Each round's data and
     model are kept in ``<out>.work/`` and a rerun resumes.
     """
-    import functools
-
     import torch
     from stable_baselines3 import PPO
     from tqdm.auto import tqdm
 
-    from advtest.agents.teacher import CautiousTeacher
     from advtest.harness.seeding import episode_seed
     from advtest.train.victim import Condition, Dataset, behaviour_clone, collect
 
@@ -164,7 +159,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     for scenario, adversary, weight in mix:
         factory, _ = layout_factory(scenario)
         conditions += [Condition(factory, _load_adversary(adversary))] * max(1, round(weight))
-    teacher = functools.partial(CautiousTeacher, **cfg.get("teacher", {}))
+    teacher = _teacher(cfg)
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
     state = RunState(work / "state.json", rounds_done=0, steps=0, best=None, best_round=None)
@@ -174,10 +169,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     model = PPO.load(str(init), device="cpu")
     data = Dataset()
     for r in range(int(state["rounds_done"])):
-        saved = np.load(work / f"data{r}.npz")
-        data.obs.append(saved["obs"])
-        data.actions.append(saved["actions"])
-        data.returns.append(saved["returns"])
+        data.extend(Dataset.load(work / f"data{r}.npz"))
     if state["rounds_done"]:
         model = PPO.load(str(work / f"round{state['rounds_done'] - 1}.zip"), device="cpu")
     else:
@@ -200,11 +192,8 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
         more, steps = collect(teacher, None if demo else model, conditions, seeds, noise, rng,
                               float(d.get("gamma", 0.99)), bar)
         bar.close()
-        obs, actions, returns = more.arrays()
-        np.savez_compressed(work / f"data{r}.npz", obs=obs, actions=actions, returns=returns)
-        data.obs.append(obs)
-        data.actions.append(actions)
-        data.returns.append(returns)
+        more.save(work / f"data{r}.npz")
+        data.extend(more)
         state["steps"] += steps
         stats = behaviour_clone(model, data, int(d["epochs"]), int(d["batch_size"]),
                                 float(d["learning_rate"]), int(d["value_epochs"]), seed + r)
@@ -225,7 +214,8 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
         state.save()
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
-    final = evaluate_mix(best, mix, int(ev.get("final_episodes", 500)), 777)
+    final_episodes = int(ev.get("final_episodes", 500))
+    final = evaluate_mix(best, mix, final_episodes, 777)
     return {
         "init": str(init),
         "against": against,
@@ -236,7 +226,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
         "wall_time_s": round(state["wall_s"], 1),
         "best_round": state["best_round"],
         "curve": str(curve),
-        f"eval_{int(ev.get('final_episodes', 500))}": final,
+        f"eval_{final_episodes}": final,
     }
 
 
@@ -340,15 +330,12 @@ def _teacher_success(cfg: dict[str, Any], adversary: Any, episodes: int, seed: i
 
     What the student imitates bounds what it can learn: this is that bound for a round.
     """
-    import functools
-
-    from advtest.agents.teacher import CautiousTeacher
     from advtest.harness.seeding import episode_seed
     from advtest.train.victim import Condition, collect
 
     factory, _ = layout_factory(cfg.get("adversarial_scenario", "adjacent_exit"))
     seeds = [episode_seed(seed, i) for i in range(episodes)]
-    data, _ = collect(functools.partial(CautiousTeacher, **cfg.get("teacher", {})), None,
+    data, _ = collect(_teacher(cfg), None,
                       Condition(factory, adversary), seeds, np.zeros(4, np.float32),
                       np.random.default_rng(seed), 0.99)
     return data.outcomes.count("success") / episodes
@@ -384,14 +371,13 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
                                   init=None, victim=str(current), scenario="adjacent_exit",
                                   progress=progress, seed_offset=r - 1)
         from advtest.agents.policies import load_policy, shipped_policy_path
-        from advtest.envs.adversarial import adversary_observation_space
         from advtest.envs.parking import action_space, victim_observation_space
 
-        def load(path: Path, space: Any) -> Any:
-            return load_policy(str(path), space, action_space()).predictor
+        def load_victim(path: Path) -> Any:
+            return load_policy(str(path), victim_observation_space(), action_space()).predictor
 
-        before_v = load(current, victim_observation_space())
-        fresh = load(adversary, adversary_observation_space())
+        before_v = load_victim(current)
+        fresh = _load_adversary(adversary)
         before = evaluate_pair(before_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
         hardened = round_dir / "victim.zip"
         # The victim trains against every round's fresh adversary so far (a growing
@@ -399,14 +385,13 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
         population = [str(out / f"round{k}" / "adversary.zip") for k in range(1, r + 1)]
         summary = harden_victim(current, [*population, "none"], hardened, config=config,
                                 progress=progress)
-        after_v = load(hardened, victim_observation_space())
+        after_v = load_victim(hardened)
         after = evaluate_pair(after_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
         nominal = evaluate_victim(after_v, "nominal", cfg["eval"]["episodes"], 98)
         teacher_rate = _teacher_success(cfg, fresh, cfg["eval"]["episodes"], 99)
         shipped_safe = None
         if shipped_policy_path("safe").exists():
-            safe = load_policy("safe", adversary_observation_space(), action_space()).predictor
-            shipped_safe = evaluate_pair(after_v, safe, "adjacent_exit",
+            shipped_safe = evaluate_pair(after_v, _load_adversary("safe"), "adjacent_exit",
                                          cfg["eval"]["episodes"], 97)["victim_success"]
         rows.append({
             "round": r, "victim_before": str(current), "adversary": str(adversary),

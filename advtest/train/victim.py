@@ -89,6 +89,17 @@ class Dataset:
         """Stacked arrays."""
         return np.concatenate(self.obs), np.concatenate(self.actions), np.concatenate(self.returns)
 
+    def save(self, path: Path) -> None:
+        """Write the stacked arrays to a compressed ``.npz`` file (outcomes are not kept)."""
+        obs, actions, returns = self.arrays()
+        np.savez_compressed(path, obs=obs, actions=actions, returns=returns)
+
+    @classmethod
+    def load(cls, path: Path) -> Dataset:
+        """A dataset of the arrays ``save`` wrote (as one block)."""
+        saved = np.load(path)
+        return cls([saved["obs"]], [saved["actions"]], [saved["returns"]])
+
 
 def _discounted(rewards: list[float], gamma: float) -> np.ndarray:
     out = np.zeros(len(rewards), dtype=np.float32)
