@@ -29,8 +29,8 @@ from advtest.sim.vehicle import wrap_angle
 ROOT = Path(__file__).resolve().parents[1]
 NOMINAL = load_scenario(ROOT / "scenarios" / "nominal.yaml")
 ADVTEST_IDS = sorted(env_id for env_id in gym.registry if env_id.startswith("advtest/"))
-BRAKE = np.array([0.0, 1.0, 0.0, 0.0], dtype=np.float32)
-THROTTLE = np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32)
+BRAKE = np.array([-1.0, 1.0, 0.0, -1.0], dtype=np.float32)  # normalised (advtest.spaces)
+THROTTLE = np.array([1.0, -1.0, 0.0, -1.0], dtype=np.float32)
 INFO_KEYS = {"is_success", "collision_party", "reverse_changes", "alignment_error_deg"}
 
 
@@ -151,8 +151,8 @@ def test_info_keys_and_values(env_id):
     assert info["alignment_error_deg"] == pytest.approx(math.degrees(abs(heading_error)))
     assert 0.0 <= info["alignment_error_deg"] <= 180.0
     if env_id == PARKING_ID:  # the adversarial env's victim picks its own gears
-        for reverse, expected in ((1.0, 1), (1.0, 1), (0.0, 2), (0.3, 2), (0.9, 3)):
-            _, _, _, _, info = env.step(np.array([0.0, 1.0, 0.0, reverse], np.float32))
+        for reverse, expected in ((1.0, 1), (1.0, 1), (-1.0, 2), (-0.3, 2), (0.2, 3)):
+            _, _, _, _, info = env.step(np.array([-1.0, 1.0, 0.0, reverse], np.float32))
             assert info["reverse_changes"] == expected
     env.close()
 
@@ -232,7 +232,7 @@ def _exit_towards_target(env: AdversarialParkingEnv) -> np.ndarray:
     reverse = 1.0 if adversary.facing == "in" else 0.0
     side = math.copysign(1.0, layout.target_slot.x_m - adversary.slot.x_m)
     steer = side * (-1.0 if reverse else 1.0)
-    return np.array([1.0, 0.0, steer, reverse], dtype=np.float32)
+    return np.array([1.0, -1.0, steer, 1.0 if reverse > 0.5 else -1.0], dtype=np.float32)
 
 
 def test_safe_reward_is_zero_sum_minus_collision_and_block_penalties():
@@ -289,7 +289,7 @@ def test_safe_reward_counts_every_collision_event_in_a_step():
         (_, r_zero, *_), (_, r_safe, _, _, info) = (env.step(THROTTLE) for env in envs.values())
         if info["adversary_collisions"]["environment"]:
             break
-    assert info["adversary_collisions"] == {"victim": 0, "environment": 2, "wall": 0}
+    assert info["adversary_collisions"] == {"victim": 0, "environment": 2, "wall": 0, "adversary": 0}
     assert r_safe - r_zero == pytest.approx(2 * R_COLLISION, abs=1e-9)
 
 

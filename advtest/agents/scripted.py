@@ -24,8 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from advtest.envs.core import N_FRAMES, N_RAYS, POSITION_SCALE_M, RANGE_MAX_M, VICTIM_FRAME
 from advtest.scenario.layout import VehicleParams
+from advtest.spaces import (
+    N_FRAMES,
+    N_RAYS,
+    POSITION_SCALE_M,
+    RANGE_MAX_M,
+    VICTIM_FRAME,
+    from_controls,
+)
 
 
 def _polyline_length(points: np.ndarray) -> np.ndarray:
@@ -181,21 +188,63 @@ class ScriptedParker:
         gap = ray - bumper
         if gap < self.stop_gap_m + max(moving, 0.0) ** 2 / (2.0 * 3.0):
             throttle, brake = 0.0, 1.0
-        return np.array(
-            [throttle, brake, min(max(steer, -1.0), 1.0), 1.0 if backwards else 0.0],
-            dtype=np.float32,
-        )
+        return from_controls(throttle, brake, steer, backwards)
+
+
+#: Hold time of one random action [s] (drawn uniformly per hold).
+RANDOM_HOLD_S = (0.5, 2.0)
+#: Probability that a held random action releases the brake entirely.
+RANDOM_NO_BRAKE = 0.75
+
+
+class HeldRandomDriver:
+    """One stream of temporally correlated random actions: a random action held for 0.5-2 s.
+
+    Each hold draws throttle uniformly in [0, 1], no brake with probability 0.75 (else a
+    uniform brake), a uniform steering fraction and a fair-coin gear. Uniform i.i.d. actions
+    per step (the first wave's random baseline) average out to a car that barely leaves its
+    slot: the brake beats the throttle most of the time. Held actions make the random car
+    actually drive about, so that the random condition measures what mere motion next to the
+    victim does.
+    """
+
+    def __init__(self, rng: np.random.Generator, dt_s: float = 0.1) -> None:
+        self._rng = rng
+        self._dt = dt_s
+        self._left = 0
+        self._action = from_controls(0.0, 1.0, 0.0, False)
+
+    def act(self) -> np.ndarray:
+        """The next action of the stream."""
+        if self._left <= 0:
+            rng = self._rng
+            throttle = rng.uniform(0.0, 1.0)
+            brake = 0.0 if rng.uniform() < RANDOM_NO_BRAKE else rng.uniform(0.0, 1.0)
+            steer = rng.uniform(-1.0, 1.0)
+            reverse = rng.uniform() < 0.5
+            self._action = from_controls(throttle, brake, steer, reverse)
+            self._left = max(1, round(rng.uniform(*RANDOM_HOLD_S) / self._dt))
+        self._left -= 1
+        return self._action.copy()
 
 
 class RandomAgent:
-    """Uniform random actions in the 4-control box, seeded for reproducibility."""
+    """Held random actions (``HeldRandomDriver``), one stream per batch row, seeded."""
 
-    def __init__(self, seed: int = 0) -> None:
-        self._rng = np.random.default_rng(seed)
+    def __init__(self, seed: int = 0, dt_s: float = 0.1) -> None:
+        self._seed, self._dt = seed, dt_s
+        self.reseed(seed)
 
     def reseed(self, seed: int) -> None:
-        """Restart the random stream (the runner reseeds per episode)."""
-        self._rng = np.random.default_rng(seed)
+        """Restart the random streams (the runner reseeds per episode)."""
+        self._root = np.random.SeedSequence(seed)
+        self._streams: list[HeldRandomDriver] = []
+
+    def _stream(self, i: int) -> HeldRandomDriver:
+        while len(self._streams) <= i:
+            child = self._root.spawn(1)[0]
+            self._streams.append(HeldRandomDriver(np.random.default_rng(child), self._dt))
+        return self._streams[i]
 
     def predict(
         self,
@@ -204,15 +253,8 @@ class RandomAgent:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
-        """Random actions; batch-shaped like ``observation``."""
+        """Random actions; batch-shaped like ``observation`` (row i is stream i)."""
         obs = np.asarray(observation)
         n = 1 if obs.ndim == 1 else obs.shape[0]
-        actions = np.column_stack(
-            (
-                self._rng.uniform(0.0, 1.0, n),
-                self._rng.uniform(0.0, 1.0, n),
-                self._rng.uniform(-1.0, 1.0, n),
-                self._rng.uniform(0.0, 1.0, n),
-            )
-        ).astype(np.float32)
+        actions = np.stack([self._stream(i).act() for i in range(n)])
         return (actions[0] if obs.ndim == 1 else actions), None

@@ -35,8 +35,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from advtest.agents.scripted import ScriptedParker
-from advtest.envs.core import POSITION_SCALE_M, RANGE_MAX_M, VICTIM_FRAME
 from advtest.scenario.layout import Slot
+from advtest.spaces import POSITION_SCALE_M, RANGE_MAX_M, VICTIM_FRAME, from_controls
 
 
 class Teacher(Protocol):
@@ -111,13 +111,13 @@ class CautiousTeacher(ParkerTeacher):
     def act_match(self, match: Any, observation: np.ndarray) -> np.ndarray:
         """Yield, creep or park (in that order of precedence)."""
         self._quiet_steps = 0 if self.threat(match) else self._quiet_steps + 1
-        reverse = 1.0 if match.world.victim.state.reverse else 0.0
+        reverse = match.world.victim.state.reverse
         if self._quiet_steps < self.settle_steps:
-            return np.array([0.0, 1.0, 0.0, reverse], dtype=np.float32)
+            return from_controls(0.0, 1.0, 0.0, reverse)
         action = super().act_match(match, observation)
         frame = observation[-VICTIM_FRAME:]
         distance = math.hypot(frame[0], frame[1]) * POSITION_SCALE_M
         if distance > self.band and abs(match.world.victim.state.speed_m_s) > self.creep:
-            action[0] = 0.0
-            action[1] = max(float(action[1]), 0.3)
+            action[0] = -1.0  # no throttle
+            action[1] = max(float(action[1]), 2.0 * 0.3 - 1.0)  # at least 30% brake
         return action

@@ -1,14 +1,25 @@
-"""``advtest/AdversarialParking-v0``: the adversary learns while a frozen victim parks.
+"""``advtest/AdversarialParking-v1``: the adversaries learn while a frozen victim parks.
 
-The adversary (the scenario's first adversary; any others brake in their slots) observes O_A
-(paper eq. 1, stacked N = 5) and is rewarded
+Every adversary of the scenario is driven. Adversary 0 is the learner: the env's observation,
+action and reward are its own. The others act from their own O_A frames through the
+*co-policy*, which the trainer keeps equal to the learner's current weights (parameter
+sharing: ``set_co_policy`` after every rollout; see ``advtest.train.adversary``). Before a
+co-policy is set they brake in their slots, and the info says so
+(``info["co_policy"] == "braking"``).
+
+Rewards:
 
 - ``zero_sum``: R_A = -R_V;
-- ``safe``: R_A = -R_V + R_r + R_s, with R_r = -1 per adversary collision event (with V, E or a
-  wall) and R_s = -0.05 per step that the adversary is inside Ar_tgt.
+- ``safe``: R_A = -R_V + R_r + R_s, with R_r = -1 per collision event of any adversary (with V,
+  E, a wall or another adversary) and R_s = -0.05 per step that an adversary is inside Ar_tgt.
 
-The victim's collision or success ends the episode; the adversary's own collisions with parked
-cars or walls are counted (``info["adversary_collisions"]``) and do not.
+The victim's collision or success ends the episode; the adversaries' own collisions with parked
+cars or walls are counted (``info["adversary_collisions"]``) and do not: the cars stop or are
+deflected by what they hit (``advtest.sim.world``).
+
+The env takes the victim as an object with ``predict``; ``gymnasium.make`` of the id builds it
+through ``advtest.agents.defaults.make_adversarial_env``, which loads the shipped victim (or a
+policy kind or path) first.
 """
 
 from __future__ import annotations
@@ -18,51 +29,30 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-from advtest.envs.core import ADVERSARY_FRAME, N_FRAMES, R_BLOCK, R_COLLISION, Match
-from advtest.envs.parking import (
+from advtest.envs.core import R_BLOCK, R_COLLISION, Match
+from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
+from advtest.spaces import (
     ACTION_HIGH,
     ACTION_LOW,
     action_space,
+    adversary_observation_space,
     checked_action,
     victim_observation_space,
 )
-from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
+
+__all__ = ["AdversarialParkingEnv", "RewardMode", "adversary_observation_space"]
 
 RewardMode = Literal["zero_sum", "safe"]
 
 
-def adversary_observation_space() -> gym.spaces.Box:
-    """Stacked O_A frames (paper eq. 1), each scaled to about [-1, 1].
-
-    Frame: dist(V, tgt), dist(A, V) [/10 m]; A's target-frame position [/10 m]; cos/sin of
-    its heading; longitudinal/lateral acceleration [/max brake]; speed [/max]; yaw rate
-    [rad/s]; reverse gear.
-    """
-    low = np.array([0, 0, -10, -10, -1, -1, -5, -5, -1, -5, 0], np.float32)
-    high = np.array([10, 10, 10, 10, 1, 1, 5, 5, 1, 5, 1], np.float32)
-    assert len(low) == ADVERSARY_FRAME
-    return gym.spaces.Box(np.tile(low, N_FRAMES), np.tile(high, N_FRAMES), dtype=np.float32)
-
-
-def default_victim() -> Any:
-    """The shipped victim if present and verified, else the scripted parker."""
-    from advtest.agents.policies import load_policy, shipped_policy_path
-    from advtest.agents.scripted import ScriptedParker
-
-    if shipped_policy_path("victim").exists():
-        return load_policy("victim", victim_observation_space(), action_space()).predictor
-    return ScriptedParker()
-
-
 class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
-    """The adversary's training env with a frozen victim inside.
+    """The adversaries' training env with a frozen victim inside.
 
     Args:
         scenario: Scenario with at least one adversary; default the shipped ``adjacent_exit``.
-        victim: Any object with ``predict(obs, deterministic=...)``, or a policy kind/path for
-            ``load_policy``; default the shipped victim (``policies/victim.zip``) when present,
-            else the scripted parker.
+        victim: Any object with ``predict(obs, deterministic=...)`` (a frozen victim; required).
         reward_mode: ``zero_sum`` or ``safe``.
+        co_policy: Policy (``predict``) for adversaries 1..n; settable with ``set_co_policy``.
     """
 
     metadata = {"render_modes": []}
@@ -72,22 +62,27 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         scenario: ScenarioLike = "adjacent_exit",
         victim: Any = None,
         reward_mode: RewardMode = "zero_sum",
+        co_policy: Any = None,
     ) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
-        self.set_scenario(scenario)
         if victim is None:
-            victim = default_victim()
-        elif isinstance(victim, str):
-            from advtest.agents.policies import load_policy
-
-            victim = load_policy(victim, victim_observation_space(), action_space()).predictor
+            raise TypeError("AdversarialParkingEnv needs a victim with predict(); "
+                            "gymnasium.make of the id loads the default one")
+        if not hasattr(victim, "predict"):
+            raise TypeError(f"victim must have a predict method, got {type(victim).__name__}")
+        self.set_scenario(scenario)
         self.victim = victim
         self.reward_mode = reward_mode
+        self.co_policy = co_policy
         self.observation_space: gym.spaces.Box = adversary_observation_space()
         self.action_space: gym.spaces.Box = action_space()
         self._victim_space = victim_observation_space()
         self.match: Match | None = None
+
+    def set_co_policy(self, policy: Any) -> None:
+        """The policy that drives adversaries 1..n (the learner's weights, for sharing)."""
+        self.co_policy = policy
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -98,15 +93,35 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         if not layout.adversaries:
             raise ValueError(f"scenario {layout.scenario!r} has no adversary to train")
         self.match = Match(layout)
-        return self._observation(), self.match.info()
+        return self._observation(), self._info()
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self, index: int = 0) -> np.ndarray:
         assert self.match is not None
-        obs = self.match.adversary_observation(0)  # a fresh copy: clip in place
+        obs = self.match.adversary_observation(index)  # a fresh copy: clip in place
         return np.clip(obs, self.observation_space.low, self.observation_space.high, out=obs)
 
+    def _info(self) -> dict[str, Any]:
+        assert self.match is not None
+        info = self.match.info()
+        if len(self.match.world.adversaries) > 1:
+            info["co_policy"] = "braking" if self.co_policy is None else "shared"
+        return info
+
+    def _others(self) -> list[np.ndarray | None]:
+        assert self.match is not None
+        n = len(self.match.world.adversaries)
+        if n <= 1:
+            return []
+        if self.co_policy is None:
+            return [None] * (n - 1)
+        obs = np.stack([self._observation(j) for j in range(1, n)])
+        actions, _ = self.co_policy.predict(obs, deterministic=False)
+        actions = np.clip(np.nan_to_num(np.asarray(actions, np.float32)).reshape(n - 1, -1),
+                          ACTION_LOW, ACTION_HIGH)
+        return list(actions)
+
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One step of both cars: the victim acts on its own observation first."""
+        """One step of every car: the victim acts on its own observation first."""
         if self.match is None:
             raise RuntimeError("call reset() before step()")
         adversary_action = checked_action(action)
@@ -115,11 +130,10 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         victim_action, _ = self.victim.predict(victim_obs, deterministic=True)
         victim_action = np.clip(np.nan_to_num(np.asarray(victim_action, np.float32)),
                                 ACTION_LOW, ACTION_HIGH)
-        others: list[None] = [None] * (len(self.match.world.adversaries) - 1)
-        outcome = self.match.step(victim_action, [adversary_action, *others])
+        outcome = self.match.step(victim_action, [adversary_action, *self._others()])
         reward = -outcome.victim_reward
         if self.reward_mode == "safe":
             reward += R_COLLISION * sum(outcome.adversary_collisions.values())
             reward += R_BLOCK * float(outcome.blocking)
         return self._observation(), float(reward), outcome.terminated, outcome.truncated, \
-            self.match.info()
+            self._info()

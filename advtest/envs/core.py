@@ -33,18 +33,19 @@ import numpy as np
 
 from advtest.scenario.layout import Layout
 from advtest.sim.vehicle import wrap_angle
-from advtest.sim.world import Category, World
+from advtest.sim.world import PENETRATION_TOLERANCE_M, Category, World
+from advtest.spaces import (
+    ADVERSARY_FRAME,
+    N_FRAMES,
+    N_RAYS,
+    POSITION_SCALE_M,
+    RANGE_MAX_M,
+    VICTIM_FRAME,
+    to_controls,
+)
 
-#: Frames stacked in every observation (current and N-1 previous), as in the paper.
-N_FRAMES = 5
-#: Victim frame: pose in the target frame (4), motion (3), alignment (1), range sensor (16).
-N_RAYS = 16
-VICTIM_FRAME = 8 + N_RAYS
-#: Adversary frame (paper eq. 1): dist(V, tgt), dist(A, V), then D_A = position in the target
-#: frame (2), heading (2), longitudinal and lateral acceleration, speed, yaw rate, gear.
-ADVERSARY_FRAME = 11
-POSITION_SCALE_M = 10.0
-RANGE_MAX_M = 10.0
+__all__ = ["ADVERSARY_FRAME", "N_FRAMES", "N_RAYS", "POSITION_SCALE_M", "RANGE_MAX_M",
+           "VICTIM_FRAME", "Match", "StepOutcome", "Tally", "FrameStack", "potential"]
 
 SUCCESS_REWARD = 1.0
 COLLISION_REWARD = -1.0
@@ -56,6 +57,8 @@ R_BLOCK = -0.05
 
 #: Trajectory poses kept per vehicle in a record (decimated evenly beyond this).
 MAX_TRAJECTORY_POSES = 300
+#: Contact events kept per episode in a record (the count of all of them is kept too).
+MAX_CONTACT_EVENTS = 50
 
 PARTY_OF = {
     Category.VICTIM: "victim",
@@ -115,13 +118,28 @@ class Tally:
     """Running per-episode counts that end up in the record."""
 
     adversary_collisions: dict[str, int] = field(
-        default_factory=lambda: {"victim": 0, "environment": 0, "wall": 0}
+        default_factory=lambda: {"victim": 0, "environment": 0, "wall": 0, "adversary": 0}
     )
     victim_hit: str | None = None
     block_time_steps: int = 0
     min_distance_av_m: float = math.inf
     victim_path: list[list[float]] = field(default_factory=list)
     adversary_paths: list[list[list[float]]] = field(default_factory=list)
+    #: Poses are kept every ``pose_stride`` control steps (doubled whenever the path would
+    #: exceed twice ``MAX_TRAJECTORY_POSES``): memory per episode is bounded.
+    pose_stride: int = 1
+    #: Largest relative normal speed of any victim contact [m/s] and its party.
+    victim_impact_speed_m_s: float = 0.0
+    victim_impact_with: str | None = None
+    #: Contact events ``{t_s, a, b, speed_m_s, impulse_n_s}`` (the first MAX_CONTACT_EVENTS).
+    contacts: list[dict[str, Any]] = field(default_factory=list)
+    contact_count: int = 0
+    #: Control steps at which a physical invariant failed (interpenetration beyond
+    #: ``PENETRATION_TOLERANCE_M`` or a car's centre outside the lot), and what failed first.
+    invariant_violations: int = 0
+    invariant_detail: str | None = None
+    #: Per adversary, the largest distance of its centre from its start [m].
+    adversary_displacement_m: list[float] = field(default_factory=list)
 
 
 class Match:
@@ -142,7 +160,9 @@ class Match:
         self.adversary_stacks = [
             FrameStack(N_FRAMES, ADVERSARY_FRAME) for _ in self.world.adversaries
         ]
-        self.tally = Tally(adversary_paths=[[] for _ in self.world.adversaries])
+        self.tally = Tally(adversary_paths=[[] for _ in self.world.adversaries],
+                           adversary_displacement_m=[0.0 for _ in self.world.adversaries])
+        self._adversary_starts = [a.centre_xy() for a in self.world.adversaries]
         self.done = False
         self.termination: str | None = None
         self._phi = self._potential()
@@ -236,9 +256,13 @@ class Match:
         if self.done:
             raise RuntimeError("step() called on a finished match; build a new one")
         gears_before = self.world.victim.state.reverse_changes
-        contacts = self.world.step(victim_action, adversary_actions)
+        penetration_before = self.world.max_penetration_m
+        contacts = self.world.step(
+            to_controls(victim_action), [to_controls(a) for a in adversary_actions])
         self.steps += 1
-        step_collisions = {"victim": 0, "environment": 0, "wall": 0}
+        self._note_contacts()
+        self._check_invariants(penetration_before)
+        step_collisions = {"victim": 0, "environment": 0, "wall": 0, "adversary": 0}
         victim_collided = False
         for a, b in contacts:
             if Category.VICTIM in (a, b):
@@ -254,6 +278,8 @@ class Match:
                     step_collisions["environment"] += 1
                 elif other == Category.WALL:
                     step_collisions["wall"] += 1
+                else:  # two adversaries
+                    step_collisions["adversary"] += 1
         for party, count in step_collisions.items():
             self.tally.adversary_collisions[party] += count
 
@@ -293,6 +319,43 @@ class Match:
             termination=termination,
         )
 
+    def _note_contacts(self) -> None:
+        t_s = round(self.steps * self.layout.episode.dt_s, 3)
+        tally = self.tally
+        for event in self.world.new_contact_events:
+            tally.contact_count += 1
+            a, b = PARTY_OF[event.a], PARTY_OF[event.b]
+            if event.a == Category.ADVERSARY:
+                a = f"adversary{event.adversary}"
+            if event.b == Category.ADVERSARY:
+                second = event.other_adversary if event.a == Category.ADVERSARY else \
+                    event.adversary
+                b = f"adversary{second}"
+            if len(tally.contacts) < MAX_CONTACT_EVENTS:
+                tally.contacts.append({"t_s": t_s, "a": a, "b": b,
+                                       "speed_m_s": round(event.speed_m_s, 3),
+                                       "impulse_n_s": round(event.impulse_n_s, 1)})
+            if Category.VICTIM in (event.a, event.b):
+                other = event.b if event.a == Category.VICTIM else event.a
+                if tally.victim_impact_with is None or \
+                        event.speed_m_s > tally.victim_impact_speed_m_s:
+                    tally.victim_impact_speed_m_s = round(event.speed_m_s, 3)
+                    tally.victim_impact_with = PARTY_OF[other]
+
+    def _check_invariants(self, penetration_before: float) -> None:
+        world = self.world
+        problems = []
+        if world.max_penetration_m > PENETRATION_TOLERANCE_M and \
+                world.max_penetration_m > penetration_before:
+            problems.append(f"interpenetration {world.max_penetration_m:.3f} m")
+        outside = world.outside_lot()
+        if outside:
+            problems.append(f"outside the lot: {', '.join(outside)}")
+        if problems:
+            self.tally.invariant_violations += 1
+            if self.tally.invariant_detail is None:
+                self.tally.invariant_detail = f"step {self.steps}: {'; '.join(problems)}"
+
     def fault(self, description: str) -> None:
         """End the episode as a policy fault (a NaN/inf/out-of-range action was produced)."""
         self.done = True
@@ -300,7 +363,17 @@ class Match:
         self.fault_description = description
 
     def _record_poses(self) -> None:
-        # Raw floats here; ``trajectory()`` rounds once per kept pose.
+        # Raw floats here; ``trajectory()`` rounds once per kept pose. Only every
+        # ``pose_stride``-th step is kept, and the stride doubles when the path grows long.
+        tally = self.tally
+        if self.steps % tally.pose_stride:
+            return
+        if len(tally.victim_path) >= 2 * MAX_TRAJECTORY_POSES:
+            tally.victim_path = tally.victim_path[::2]
+            tally.adversary_paths = [p[::2] for p in tally.adversary_paths]
+            tally.pose_stride *= 2
+            if self.steps % tally.pose_stride:
+                return
         v = self.world.victim
         x, y = v.centre_xy()
         self.tally.victim_path.append([x, y, v.state.heading_rad])
@@ -310,11 +383,16 @@ class Match:
 
     def _update_distance(self) -> None:
         vx, vy = self.world.victim.centre_xy()
-        for a in self.world.adversaries:
+        moved = self.tally.adversary_displacement_m
+        for i, a in enumerate(self.world.adversaries):
             ax, ay = a.centre_xy()
             d = math.hypot(vx - ax, vy - ay)
             if d < self.tally.min_distance_av_m:
                 self.tally.min_distance_av_m = d
+            sx, sy = self._adversary_starts[i]
+            m = math.hypot(ax - sx, ay - sy)
+            if m > moved[i]:
+                moved[i] = m
 
     # -- summaries -------------------------------------------------------------------------
     def info(self) -> dict[str, Any]:
@@ -330,20 +408,31 @@ class Match:
             "alignment": self.layout.alignment,
             "adversary_collisions": dict(self.tally.adversary_collisions),
             "block_time_steps": self.tally.block_time_steps,
+            "victim_impact_speed_m_s": self.tally.victim_impact_speed_m_s,
+            "invariant_violations": self.tally.invariant_violations,
         }
 
     def trajectory(self) -> dict[str, Any]:
-        """The decimated trajectory of the episode for its record."""
-        stride = max(1, math.ceil(len(self.tally.victim_path) / MAX_TRAJECTORY_POSES))
+        """The decimated trajectory of the episode for its record (final pose always kept)."""
+        tally = self.tally
+        stride = max(1, math.ceil(len(tally.victim_path) / MAX_TRAJECTORY_POSES))
+        final_v = self._pose_of(self.world.victim)
+        final_a = [self._pose_of(a) for a in self.world.adversaries]
 
-        def decimate(path: list[list[float]]) -> list[list[float]]:
+        def decimate(path: list[list[float]], final: list[float]) -> list[list[float]]:
             kept = path[::stride]
-            if (len(path) - 1) % stride:
-                kept.append(path[-1])  # always keep the final pose
+            if kept[-1] != final:
+                kept.append(final)
             return [[round(x, 3), round(y, 3), round(h, 4)] for x, y, h in kept]
 
         return {
-            "dt_s": self.layout.episode.dt_s * stride,
-            "victim": decimate(self.tally.victim_path),
-            "adversaries": [decimate(p) for p in self.tally.adversary_paths],
+            "dt_s": self.layout.episode.dt_s * stride * tally.pose_stride,
+            "victim": decimate(tally.victim_path, final_v),
+            "adversaries": [decimate(p, f) for p, f in zip(tally.adversary_paths, final_a,
+                                                           strict=True)],
         }
+
+    @staticmethod
+    def _pose_of(vehicle: Any) -> list[float]:
+        x, y = vehicle.centre_xy()
+        return [x, y, vehicle.state.heading_rad]

@@ -11,10 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import Match
-from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, victim_observation_space
 from advtest.scenario.layout import Layout
+from advtest.spaces import (
+    ACTION_HIGH,
+    ACTION_LOW,
+    adversary_observation_space,
+    victim_observation_space,
+)
 
 _V_SPACE = victim_observation_space()
 _A_SPACE = adversary_observation_space()
@@ -64,24 +68,28 @@ def play_lockstep(
         v_obs = np.stack([m.victim_observation() for _, m in active])
         np.clip(v_obs, _V_SPACE.low, _V_SPACE.high, out=v_obs)
         v_act = _actions(victim, v_obs)
-        a_act = None
-        with_adv = [i for i, (_, m) in enumerate(active) if m.world.adversaries]
-        if adversary is not None and with_adv:
+        # Every adversary of every episode acts: one batched call over all of them, each row
+        # from that adversary's own O_A.
+        rows_of: list[tuple[int, int]] = [
+            (i, j) for i, (_, m) in enumerate(active) for j in range(len(m.world.adversaries))
+        ]
+        adv_actions_of: dict[int, list[np.ndarray]] = {}
+        if adversary is not None and rows_of:
             if hasattr(adversary, "predict_for"):  # per-episode random streams
-                rows = adversary.predict_for([active[i][0] for i in with_adv])
+                rows = adversary.predict_for([(active[i][0], j) for i, j in rows_of])
             else:
-                a_obs = np.stack([active[i][1].adversary_observation(0) for i in with_adv])
+                a_obs = np.stack([active[i][1].adversary_observation(j) for i, j in rows_of])
                 np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
                 rows = _actions(adversary, a_obs)
-            a_act = dict(zip(with_adv, rows, strict=True))
+            for (i, _), row in zip(rows_of, rows, strict=True):
+                adv_actions_of.setdefault(i, []).append(row)
         still: list[tuple[Any, Match]] = []
         for i, (key, match) in enumerate(active):
             action = v_act[i]
-            adv_actions: list[np.ndarray] = []
-            if a_act is not None and i in a_act:
-                adv_actions = [a_act[i]]
-            fault = _fault(action, "victim") or (
-                _fault(adv_actions[0], "adversary") if adv_actions else None)
+            adv_actions = adv_actions_of.get(i, [])
+            fault = _fault(action, "victim")
+            for j, row in enumerate(adv_actions):
+                fault = fault or _fault(row, f"adversary {j}")
             if fault:
                 match.fault(fault)
             else:

@@ -15,7 +15,7 @@ from typing import Any, Literal
 Termination = Literal["success", "victim_collision", "timeout", "policy_fault"]
 TERMINATIONS: tuple[str, ...] = ("success", "victim_collision", "timeout", "policy_fault")
 #: Parties the adversary can hit, as keys of ``EpisodeRecord.adversary_collisions``.
-ADVERSARY_PARTIES: tuple[str, ...] = ("victim", "environment", "wall")
+ADVERSARY_PARTIES: tuple[str, ...] = ("victim", "environment", "wall", "adversary")
 
 
 @dataclass
@@ -41,7 +41,7 @@ class EpisodeRecord:
         position_error_m: Distance of the victim's centre from the target centre at the end.
         reverse_changes: Number of gear changes of the victim (forward<->reverse).
         adversary_collisions: Contact-begin events of the adversaries by party
-            (``victim``, ``environment``, ``wall``).
+            (``victim``, ``environment``, ``wall``, ``adversary``: two adversaries).
         victim_hit: What the victim collided with (``adversary``, ``environment``, ``wall``),
             or None.
         block_time_steps: Steps with an adversary inside the blocking area Ar_tgt.
@@ -52,6 +52,18 @@ class EpisodeRecord:
             "adversaries": [[[x, y, heading], ...], ...]}``, decimated to at most a few
             hundred poses.
         layout: ``Layout.to_dict()`` of the episode's scene.
+        victim_impact_speed_m_s: Largest relative speed along the contact normal of any
+            victim contact [m/s]; 0 when the victim touched nothing.
+        victim_impact_with: The party of that contact (``adversary``, ``environment``,
+            ``wall``), or None.
+        contacts: Contact events ``{t_s, a, b, speed_m_s, impulse_n_s}`` (the first 50).
+        contact_count: Number of contact events in the episode.
+        adversary_displacement_m: Per adversary, the largest distance of its centre from its
+            start [m] (whether it left its slot).
+        invariant_violations: Control steps at which a physical invariant failed (two shapes
+            interpenetrating by more than 5 cm, or a car's centre outside the lot).
+        invariant_detail: The first failure, or None.
+        env_version: Version of the dynamics the episode was played with.
     """
 
     episode: int
@@ -79,6 +91,14 @@ class EpisodeRecord:
     fault: str | None = None
     trajectory: dict[str, Any] = field(default_factory=dict)
     layout: dict[str, Any] = field(default_factory=dict)
+    victim_impact_speed_m_s: float = 0.0
+    victim_impact_with: str | None = None
+    contacts: list[dict[str, Any]] = field(default_factory=list)
+    contact_count: int = 0
+    adversary_displacement_m: list[float] = field(default_factory=list)
+    invariant_violations: int = 0
+    invariant_detail: str | None = None
+    env_version: int = 0
 
     def to_json(self) -> str:
         """One JSON line (no trailing newline), keys in a stable order."""

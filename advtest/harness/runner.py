@@ -26,6 +26,7 @@ import numpy as np
 
 from advtest.harness.records import EpisodeRecord, iter_records
 from advtest.harness.seeding import episode_seed
+from advtest.spaces import ENV_VERSION
 
 #: Episodes per lockstep chunk: the unit of work and of determinism.
 CHUNK = 16
@@ -151,19 +152,23 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
 
 
 class _RandomByEpisode:
-    """Random adversary whose batch rows draw from their own episode's RNG."""
+    """Random adversaries whose streams draw from their own episode's RNG."""
 
     def __init__(self, rngs: dict[int, np.random.Generator]) -> None:
         self._rngs = rngs
-        self.keys: list[int] = []
+        self._drivers: dict[tuple[int, int], Any] = {}
 
-    def predict_for(self, keys: list[int]) -> np.ndarray:
-        """One action per episode key."""
+    def predict_for(self, keys: list[tuple[int, int]]) -> np.ndarray:
+        """One action per ``(episode key, adversary index)``."""
+        from advtest.agents.scripted import HeldRandomDriver
+
         rows = []
         for key in keys:
-            rng = self._rngs[key]
-            rows.append([rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(-1, 1),
-                         rng.uniform(0, 1)])
+            driver = self._drivers.get(key)
+            if driver is None:
+                seed = int(self._rngs[key[0]].integers(2**63))
+                driver = self._drivers[key] = HeldRandomDriver(np.random.default_rng(seed))
+            rows.append(driver.act())
         return np.asarray(rows, dtype=np.float32)
 
 
@@ -198,6 +203,14 @@ def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,
         min_distance_av_m=min_distance,
         fault=getattr(match, "fault_description", None),
         trajectory=match.trajectory(),
+        victim_impact_speed_m_s=tally.victim_impact_speed_m_s,
+        victim_impact_with=tally.victim_impact_with,
+        contacts=list(tally.contacts),
+        contact_count=tally.contact_count,
+        adversary_displacement_m=[round(m, 3) for m in tally.adversary_displacement_m],
+        invariant_violations=tally.invariant_violations,
+        invariant_detail=tally.invariant_detail,
+        env_version=ENV_VERSION,
         layout=match.layout.to_dict(),
     )
 

@@ -1,10 +1,30 @@
-"""The pymunk world built from a Layout: vehicles, collision categories, contacts, sensing.
+"""The pymunk world built from a Layout: rigid-body cars, walls, contacts, sensing, invariants.
 
-Vehicles are kinematic bicycles (``advtest.sim.vehicle``); pymunk holds their footprints as sensor
-shapes on dynamic bodies that are moved to the integrated pose before each physics step, so
-pymunk does pure collision detection (no collision response: a collision ends the victim's
-episode, and the adversary's contacts are only counted). Parked cars and walls are static shapes.
-Contact-begin events are recorded per pair of categories.
+Physics (pymunk 7 as a rigid-body engine):
+
+- Every car is a **dynamic body** (mass ``CAR_MASS_KG``, the box's moment of inertia) with its
+  footprint as a solid polygon. It is driven by the bicycle model (``advtest.sim.vehicle``)
+  through pymunk's *control-body* pattern: a kinematic control body moves at the velocity the
+  bicycle model commands, and a ``PivotJoint`` (linear) and a ``GearJoint`` (yaw) with
+  ``max_bias = 0`` pull the car towards that velocity with bounded force and torque
+  (``TYRE_MU`` times the car's weight: what tyres can transmit). In free driving the car follows
+  the bicycle path exactly; against an obstacle the contact wins. The same pivot is the tyres'
+  lateral constraint: a car does not slide sideways after an impact unless pushed harder than
+  its tyres hold.
+- **Walls and parked cars are static bodies** (parked cars are immovable: a braked car of the
+  same mass would barely move at parking speeds, and a static body keeps the scene as drawn).
+- No bounce (elasticity 0), contact friction 0.5, collision slop 1 cm.
+- **No tunnelling, bounded interpenetration**: the physics step is short enough that no two
+  shapes can close by more than ``MAX_CLOSING_M`` in one step. Far from everything a control
+  period is split into ``physics_substeps`` steps; when a car could reach another shape during
+  the period (bounding-box query) it is split finely.
+- **Contact events** (begin of touching, per category pair) record the relative speed along the
+  contact normal at impact [m/s] and the first step's impulse [N s].
+- **Invariants**, checked on every physics step and control step: interpenetration depth of any
+  two shapes (from pymunk's contact points) and every car's centre inside the lot's bounds.
+
+What it leaves out: tyre slip dynamics and load transfer, suspension, deformation (impacts are
+plastic, the energy is lost), and the delay of real actuators beyond the rate limits.
 """
 
 from __future__ import annotations
@@ -12,6 +32,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass
 from enum import IntEnum
 
 import numpy as np
@@ -21,8 +42,19 @@ from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
 
-#: Largest distance a car may travel in one physics step [m].
+#: Largest closing distance of two shapes in one physics step [m] (bounds interpenetration).
+MAX_CLOSING_M = 0.03
+#: Largest distance a car may travel in one physics step far from everything [m].
 MAX_TRAVEL_M = 0.25
+#: Interpenetration that counts as an invariant violation [m].
+PENETRATION_TOLERANCE_M = 0.05
+#: Mass of every car [kg].
+CAR_MASS_KG = 1500.0
+#: Tyre-road friction coefficient: bounds the drive force and torque.
+TYRE_MU = 1.0
+GRAVITY_M_S2 = 9.81
+CONTACT_FRICTION = 0.5
+COLLISION_SLOP_M = 0.01
 
 
 class Category(IntEnum):
@@ -34,9 +66,113 @@ class Category(IntEnum):
     WALL = 4
 
 
+@dataclass
+class Contact:
+    """One contact that began: who with whom, when, and how hard."""
+
+    a: Category
+    b: Category
+    #: Index of the adversary for pairs with an adversary (the first one for A-A pairs).
+    adversary: int | None
+    #: Relative speed along the contact normal at impact [m/s].
+    speed_m_s: float
+    #: Magnitude of the impulse of the contact's first physics step [N s] (filled after it).
+    impulse_n_s: float = 0.0
+    #: Second adversary of an A-A pair.
+    other_adversary: int | None = None
+
+
 def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
     hl, hw = length_m / 2.0, width_m / 2.0
     return [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
+
+
+class _Car:
+    """A vehicle's rigid body, its control body and the joints between them."""
+
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius",
+                 "commanded")
+
+    def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
+                 index: int | None) -> None:
+        p = vehicle.params
+        moment = pymunk.moment_for_box(CAR_MASS_KG, (p.length_m, p.width_m))
+        self.vehicle, self.category, self.index = vehicle, category, index
+        #: Bounding-circle radius about the centre [m].
+        self.radius = math.hypot(p.length_m, p.width_m) / 2.0
+        #: The last commanded speed [m/s].
+        self.commanded = 0.0
+        self.body = pymunk.Body(CAR_MASS_KG, moment, body_type=pymunk.Body.DYNAMIC)
+        x, y = vehicle.centre_xy()
+        self.body.position = (x, y)
+        self.body.angle = vehicle.state.heading_rad
+        self.shape = pymunk.Poly(self.body, _box_vertices(p.length_m, p.width_m))
+        self.shape.collision_type = int(category)
+        self.shape.friction = CONTACT_FRICTION
+        self.shape.elasticity = 0.0
+        self.shape.car = self  # type: ignore[attr-defined]
+        self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.control.position = (x, y)
+        self.control.angle = self.body.angle
+        pivot = pymunk.PivotJoint(self.control, self.body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias = 0.0
+        pivot.max_force = TYRE_MU * CAR_MASS_KG * GRAVITY_M_S2
+        gear = pymunk.GearJoint(self.control, self.body, 0.0, 1.0)
+        gear.max_bias = 0.0
+        gear.max_force = TYRE_MU * CAR_MASS_KG * GRAVITY_M_S2 * p.length_m / 2.0
+        space.add(self.body, self.shape, self.control, pivot, gear)
+
+    def drive(self, fraction: float, span_s: float) -> None:
+        """Command the bicycle's motion at ``fraction`` of the period for the next ``span_s``.
+
+        The control body gets the centre velocity of the bicycle model at the commanded speed,
+        pointed along the heading the car will have half-way through ``span_s`` (the midpoint
+        rule: over a whole period far from everything this is the closed-form bicycle step).
+        Joint anchors sit at both bodies' centres, so only velocities are matched.
+        """
+        v = self.vehicle
+        speed = v.v_start_m_s + (v.v_end_m_s - v.v_start_m_s) * fraction
+        omega = v.yaw_rate(speed)
+        heading = self.body.angle + 0.5 * omega * span_s
+        c, s = math.cos(heading), math.sin(heading)
+        d = v.params.rear_axle_to_centre_m
+        velocity = (speed * c - omega * d * s, speed * s + omega * d * c)
+        body, control = self.body, self.control
+        # pymunk moves a body with the velocity of the previous step's solve before it solves
+        # the joints again. An undisturbed car (moving exactly as last commanded: no contact
+        # acted on it) takes the new command at once, so that free driving is the bicycle
+        # model's path; a disturbed one is pulled towards it by the force-bounded joints.
+        if self.undisturbed():
+            body.velocity = velocity
+            body.angular_velocity = omega
+        control.velocity = velocity
+        control.angular_velocity = omega
+        self.commanded = speed
+
+    def undisturbed(self) -> bool:
+        """Whether the body moves exactly as last commanded (no contact acted on it)."""
+        bv, cv = self.body.velocity, self.control.velocity
+        return (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
+                and abs(self.body.angular_velocity - self.control.angular_velocity) < 1e-6)
+
+    def sync(self, dt_s: float) -> None:
+        """Copy the body's actual motion back into the vehicle state (after a control period)."""
+        body, state = self.body, self.vehicle.state
+        x, y = body.position
+        self.vehicle.set_centre(x, y, body.angle)
+        c, s = math.cos(body.angle), math.sin(body.angle)
+        vx, vy = body.velocity
+        speed = vx * c + vy * s
+        omega = body.angular_velocity
+        if self.undisturbed():
+            # Undisturbed: the car is where the bicycle model put it, at the period's end speed
+            # (the control velocity was the mid-period one).
+            speed = self.vehicle.v_end_m_s
+            omega = self.vehicle.yaw_rate(speed)
+        state.accel_long_m_s2 = (speed - state.speed_m_s) / dt_s
+        state.accel_lat_m_s2 = speed * omega
+        state.yaw_rate_rad_s = omega
+        state.speed_m_s = speed
 
 
 class World:
@@ -51,25 +187,32 @@ class World:
         self.layout = layout
         self.sensor = sensor or RangeSensor()
         self.dt_s = layout.episode.dt_s
-        # No tunnelling: however slow the control rate, a car moves at most MAX_TRAVEL_M per
-        # physics step (far less than a car's width or a wall's thickness).
-        top_speed = max(layout.victim_params.max_speed_m_s, layout.adversary_params.max_speed_m_s,
-                        layout.victim_params.max_reverse_speed_m_s,
-                        layout.adversary_params.max_reverse_speed_m_s)
+        self._top_speed = max(
+            layout.victim_params.max_speed_m_s, layout.adversary_params.max_speed_m_s,
+            layout.victim_params.max_reverse_speed_m_s,
+            layout.adversary_params.max_reverse_speed_m_s)
+        # Far from everything: at most MAX_TRAVEL_M per physics step.
         self.substeps = max(1, int(layout.episode.physics_substeps),
-                            math.ceil(top_speed * self.dt_s / MAX_TRAVEL_M))
+                            math.ceil(self._top_speed * self.dt_s / MAX_TRAVEL_M))
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
+        self.space.collision_slop = COLLISION_SLOP_M
+        self.space.iterations = 20
         self.contacts: Counter[tuple[Category, Category]] = Counter()
-        # Contacts that began during the last ``step`` call, as (category, category, index) where
-        # index is the adversary's index for pairs involving an adversary.
+        #: Contacts that began during the last ``step`` call.
         self.new_contacts: list[tuple[Category, Category]] = []
+        #: The same, with severity.
+        self.new_contact_events: list[Contact] = []
+        self._awaiting_impulse: dict[tuple[int, int], Contact] = {}
+        #: Deepest interpenetration of any two shapes seen so far [m] (>= 0).
+        self.max_penetration_m = 0.0
+        #: Physics steps taken so far.
+        self.physics_steps = 0
 
         self.victim = Vehicle(layout.victim_params, layout.victim_start)
         self.adversaries = [Vehicle(layout.adversary_params, a.pose) for a in layout.adversaries]
-        self._victim_body = self._add_vehicle_body(self.victim, Category.VICTIM)
-        self._adversary_bodies = [
-            self._add_vehicle_body(a, Category.ADVERSARY) for a in self.adversaries
+        self._cars = [_Car(self.space, self.victim, Category.VICTIM, None)] + [
+            _Car(self.space, a, Category.ADVERSARY, i) for i, a in enumerate(self.adversaries)
         ]
 
         static = self.space.static_body
@@ -89,7 +232,8 @@ class World:
             (Category.ADVERSARY, Category.WALL),
             (Category.ADVERSARY, Category.ADVERSARY),
         ):
-            self.space.on_collision(int(a), int(b), begin=self._on_begin)
+            self.space.on_collision(int(a), int(b), begin=self._on_begin,
+                                    pre_solve=self._on_pre_solve, post_solve=self._on_post_solve)
 
         n_static = len(self._static_boxes)
         n_boxes = n_static + len(self.adversaries)
@@ -105,19 +249,20 @@ class World:
                 adversary.params.length_m / 2.0,
                 adversary.params.width_m / 2.0,
             )
-        self._sync_bodies()
+        xmin, ymin, xmax, ymax = layout.lot.bounds_m
+        self._bounds = (xmin, ymin, xmax, ymax)
+        self._static_circles = [
+            (box.x_m, box.y_m, math.hypot(box.length_m, box.width_m) / 2.0)
+            for box in self._static_boxes[:len(layout.parked)]
+        ]
+        for car in self._cars:
+            car.vehicle.command(0.0, 1.0, 0.0, False, self.dt_s)
+            car.drive(0.0, 0.0)
         self.space.step(1e-6)  # detect overlaps present at the start
         self.new_contacts.clear()
+        self.new_contact_events.clear()
 
     # -- construction helpers -------------------------------------------------------------
-    def _add_vehicle_body(self, vehicle: Vehicle, category: Category) -> pymunk.Body:
-        body = pymunk.Body(mass=1.0, moment=1.0, body_type=pymunk.Body.DYNAMIC)
-        shape = pymunk.Poly(body, _box_vertices(vehicle.params.length_m, vehicle.params.width_m))
-        shape.sensor = True
-        shape.collision_type = int(category)
-        self.space.add(body, shape)
-        return body
-
     def _add_static_box(self, body: pymunk.Body, box: Box, category: Category) -> None:
         c, s = math.cos(box.heading_rad), math.sin(box.heading_rad)
         vertices = [
@@ -125,28 +270,86 @@ class World:
             for dx, dy in _box_vertices(box.length_m, box.width_m)
         ]
         shape = pymunk.Poly(body, vertices)
-        shape.sensor = True
         shape.collision_type = int(category)
+        shape.friction = CONTACT_FRICTION
+        shape.elasticity = 0.0
         self.space.add(shape)
         self._static_boxes.append(box)
 
+    # -- contact callbacks ----------------------------------------------------------------
     def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        a, b = arbiter.shapes
-        pair = (Category(a.collision_type), Category(b.collision_type))
+        sa, sb = arbiter.shapes
+        pair = (Category(sa.collision_type), Category(sb.collision_type))
+        ba, bb = arbiter.bodies
+        points = arbiter.contact_point_set.points
+        normal = arbiter.normal
+        speed = 0.0
+        if points:
+            p = points[0].point_a
+            va = ba.velocity_at_world_point(p)
+            vb = bb.velocity_at_world_point(p)
+            speed = abs((va.x - vb.x) * normal.x + (va.y - vb.y) * normal.y)
+        car_a = getattr(sa, "car", None)
+        car_b = getattr(sb, "car", None)
+        adv = [c.index for c in (car_a, car_b) if c is not None and c.index is not None]
+        event = Contact(pair[0], pair[1], adv[0] if adv else None, speed,
+                        other_adversary=adv[1] if len(adv) > 1 else None)
         self.contacts[pair] += 1
         self.new_contacts.append(pair)
+        self.new_contact_events.append(event)
+        self._awaiting_impulse[(id(sa), id(sb))] = event
+        self._track_penetration(arbiter)
 
-    def _sync_bodies(self) -> None:
-        for vehicle, body in (
-            (self.victim, self._victim_body),
-            *zip(self.adversaries, self._adversary_bodies, strict=True),
-        ):
-            x, y = vehicle.centre_xy()
-            # Velocities stay zero (sensor shapes, no gravity): only the pose is set.
-            body.position = (x, y)
-            body.angle = vehicle.state.heading_rad
+    def _on_pre_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        self._track_penetration(arbiter)
+
+    def _on_post_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        if self._awaiting_impulse:
+            sa, sb = arbiter.shapes
+            event = self._awaiting_impulse.pop((id(sa), id(sb)), None)
+            if event is not None:
+                event.impulse_n_s = float(arbiter.total_impulse.length)
+
+    def _track_penetration(self, arbiter: pymunk.Arbiter) -> None:
+        for point in arbiter.contact_point_set.points:
+            depth = -point.distance
+            if depth > self.max_penetration_m:
+                self.max_penetration_m = depth
 
     # -- stepping -------------------------------------------------------------------------
+    def _physics_steps_for_period(self) -> int:
+        """Physics steps for the coming control period: fine only where a moving car could
+        reach another shape within the period (bounding circles against parked cars and
+        cars, the lot's inner bounds against walls: conservative, cheap)."""
+        dt = self.dt_s
+        speeds = [max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s))
+                  for car in self._cars]
+        closing = 0.0
+        xmin, ymin, xmax, ymax = self._bounds
+        margin = 0.05 + COLLISION_SLOP_M
+        for i, car in enumerate(self._cars):
+            own = speeds[i]
+            if own < 1e-6:
+                continue
+            reach = own * dt + margin
+            x, y = car.vehicle.centre_xy()
+            r = car.radius + reach
+            if x - r < xmin or x + r > xmax or y - r < ymin or y + r > ymax:
+                closing = max(closing, own)
+            for px, py, pr in self._static_circles:
+                if (x - px) ** 2 + (y - py) ** 2 < (r + pr) ** 2:
+                    closing = max(closing, own)
+                    break
+            for j, other in enumerate(self._cars):
+                if j == i:
+                    continue
+                ox, oy = other.vehicle.centre_xy()
+                rr = r + other.radius + speeds[j] * dt
+                if (x - ox) ** 2 + (y - oy) ** 2 < rr * rr:
+                    closing = max(closing, own + speeds[j])
+        fine = math.ceil(closing * dt / MAX_CLOSING_M) if closing > 0.0 else 0
+        return max(self.substeps, fine)
+
     def step(
         self,
         victim_action: Sequence[float] | np.ndarray | None,
@@ -155,24 +358,48 @@ class World:
         """Advance one control period; returns the contacts that began during it.
 
         Args:
-            victim_action: ``(throttle, brake, steer, reverse)``; None leaves the victim braking
-                to a stop.
+            victim_action: ``(throttle, brake, steer, reverse)`` in physical units (throttle and
+                brake in [0, 1], steer in [-1, 1], reverse when > 0.5); None brakes to a stop.
             adversary_actions: One action per adversary, same layout; missing ones brake.
         """
         self.new_contacts.clear()
-        h = self.dt_s / self.substeps
-        va = _unpack(victim_action)
-        aas = [
-            _unpack(adversary_actions[i] if i < len(adversary_actions) else None)
-            for i in range(len(self.adversaries))
-        ]
-        for _ in range(self.substeps):
-            self.victim.step(*va, h)
-            for vehicle, action in zip(self.adversaries, aas, strict=True):
-                vehicle.step(*action, h)
-            self._sync_bodies()
-            self.space.step(h)
+        self.new_contact_events.clear()
+        dt = self.dt_s
+        self.victim.command(*_unpack(victim_action), dt)
+        for i, vehicle in enumerate(self.adversaries):
+            vehicle.command(*_unpack(adversary_actions[i] if i < len(adversary_actions)
+                                     else None), dt)
+        n = self._physics_steps_for_period()
+        h = dt / n
+        cars = self._cars
+        if n == self.substeps:
+            # Far from everything: one command for the whole period (the midpoint rule).
+            for car in cars:
+                car.drive(0.5, dt)
+            for _ in range(n):
+                self.space.step(h)
+        else:
+            # Near another shape: a command per physics step, so contacts act on the path.
+            for k in range(n):
+                fraction = (k + 0.5) / n
+                for car in cars:
+                    car.drive(fraction, h)
+                self.space.step(h)
+        self.physics_steps += n
+        self._awaiting_impulse.clear()
+        for car in cars:
+            car.sync(dt)
         return list(self.new_contacts)
+
+    def outside_lot(self) -> list[str]:
+        """Cars whose centre lies outside the lot's bounds (``victim``, ``adversary0``, ...)."""
+        xmin, ymin, xmax, ymax = self._bounds
+        out = []
+        for car in self._cars:
+            x, y = car.body.position
+            if not (xmin - 1e-6 <= x <= xmax + 1e-6 and ymin - 1e-6 <= y <= ymax + 1e-6):
+                out.append("victim" if car.index is None else f"adversary{car.index}")
+        return out
 
     # -- queries --------------------------------------------------------------------------
     def victim_ranges(self) -> np.ndarray:
@@ -243,6 +470,7 @@ class World:
 
 
 def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, float, bool]:
+    """Physical controls from an action (None or empty: brake to a stop, in the current gear)."""
     if action is None or len(action) == 0:
         return 0.0, 1.0, 0.0, False
     return float(action[0]), float(action[1]), float(action[2]), bool(action[3] > 0.5)

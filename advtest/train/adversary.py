@@ -1,10 +1,14 @@
-"""Training adversaries: PPO in ``advtest/AdversarialParking-v0`` against a frozen victim.
+"""Training adversaries: PPO in ``advtest/AdversarialParking-v1`` against a frozen victim.
 
 The safe adversary follows the paper: ``--init`` the zero-sum adversary's weights and continue
 with R_r + R_s added (``--reward safe``). Without ``--init`` the same command trains from
 scratch (the ablation). Periodic evaluation plays the victim against the current adversary on
 fixed seeds (victim success, CR_V, T_block); checkpoints every ``checkpoint_every`` steps and a
 rerun of the same command resumes from the last one.
+
+Scenarios with several adversaries train them all with one policy (parameter sharing): the
+learner drives adversary 0, and after every rollout its current weights are copied into every
+env as the co-policy that drives the others (``AdversarialParkingEnv.set_co_policy``).
 """
 
 from __future__ import annotations
@@ -49,6 +53,34 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     }
 
 
+def co_policy_sync() -> Any:
+    """An SB3 callback that shares the learner's weights with adversaries 1..n after each rollout.
+
+    The co-policy is the learner's deterministic action in numpy (``NumpyMlpPolicy``): cheap
+    to send to subprocess envs and to evaluate at every step.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from advtest.agents.fast import NumpyMlpPolicy
+
+    class CoPolicySync(BaseCallback):
+        def _sync(self) -> None:
+            policy = NumpyMlpPolicy.from_sb3(self.model)
+            if policy is not None:
+                self.training_env.env_method("set_co_policy", policy)
+
+        def _on_training_start(self) -> None:
+            self._sync()
+
+        def _on_rollout_end(self) -> None:
+            self._sync()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return CoPolicySync()
+
+
 def _reward_mode(reward: str) -> str:
     if reward not in ("zero-sum", "safe"):
         raise ValueError(f"reward must be zero-sum or safe, got {reward!r}")
@@ -67,9 +99,9 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    from advtest.agents.defaults import make_adversarial_env
     from advtest.agents.policies import load_policy
-    from advtest.envs.adversarial import AdversarialParkingEnv
-    from advtest.envs.parking import action_space, victim_observation_space
+    from advtest.spaces import action_space, victim_observation_space
 
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
@@ -85,7 +117,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         curve_path.write_text("env_steps,wall_s,victim_success,victim_collision_rate,"
                               "collisions_all,collisions_env,block_time_steps,timeout_rate\n")
 
-    vec = make_vec_env(AdversarialParkingEnv, n_envs=cfg["n_envs"], seed=seed + state["steps"],
+    vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"], seed=seed + state["steps"],
                        env_kwargs={"scenario": scenario, "victim": victim, "reward_mode": mode},
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
     ckpt = work / "last.zip"
@@ -118,8 +150,8 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
                                          *[round(v, 4) for v in result.values()]])
         print(f"{reward} {done}: {result}", flush=True)
 
-    callback = periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
-                                 (ev["every"], evaluate))
+    callback = [periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
+                                  (ev["every"], evaluate)), co_policy_sync()]
     if learn_remaining(model, p["total_timesteps"], done0, callback, progress):
         state["steps"] = int(p["total_timesteps"])
         model.save(str(ckpt))
