@@ -72,15 +72,19 @@ def test_random_agent_is_reproducible_for_a_seed():
 
 
 def test_random_agent_actions_in_box_and_batch_shaped():
-    single = _actions(RandomAgent(seed=3), 200)
-    assert single.shape == (200, 4) and single.dtype == np.float32
-    batched = _actions(RandomAgent(seed=3), 50, batch=4)
-    assert batched.shape == (50, 4, 4)
+    single = _actions(RandomAgent(seed=3), 2000)
+    assert single.shape == (2000, 4) and single.dtype == np.float32
+    batched = _actions(RandomAgent(seed=3), 500, batch=4)
+    assert batched.shape == (500, 4, 4)
     for actions in (single, batched.reshape(-1, 4)):
         assert np.all((actions >= ACTION_LOW) & (actions <= ACTION_HIGH))
         # It explores the whole box, both gears included.
         assert np.all(actions.min(axis=0) < ACTION_LOW + 0.1)
         assert np.all(actions.max(axis=0) > ACTION_HIGH - 0.1)
+    # Held actions: a new one every 5-20 steps (0.5-2 s at 10 Hz), the brake released in most.
+    changes = np.flatnonzero(np.any(np.diff(single, axis=0) != 0, axis=1))
+    assert 2000 / 20 <= len(changes) + 1 <= 2000 / 5
+    assert np.mean(single[:, 1] == -1.0) > 0.6
 
 
 def test_scripted_parker_yields_to_a_car_dead_ahead():

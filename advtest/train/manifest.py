@@ -31,6 +31,7 @@ def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
     import torch
 
     from advtest import __version__
+    from advtest.spaces import ENV_VERSION
 
     path = policy.parent / MANIFEST
     data = yaml.safe_load(path.read_text(encoding="utf-8")) if path.exists() else None
@@ -42,6 +43,7 @@ def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
         "stable_baselines3": str(stable_baselines3.__version__),
         "torch": str(torch.__version__),
         "commit": git_commit(),
+        "env_version": ENV_VERSION,
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         **entry,
     }
