@@ -77,6 +77,24 @@ def test_make_with_no_arguments(env_id):
 
 
 @pytest.mark.parametrize("env_id", ADVTEST_IDS)
+def test_sb3_env_checker_passes_without_warnings(env_id):
+    # Version 1's action box is symmetric and normalised: SB3's checker no longer warns.
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(env_id)
+        try:
+            sb3_check_env(env.unwrapped, warn=True)
+        finally:
+            env.close()
+
+
+def test_only_version_1_ids_are_registered():
+    assert ADVTEST_IDS == ["advtest/AdversarialParking-v1", "advtest/Parking-v1"]
+
+
+@pytest.mark.parametrize("env_id", ADVTEST_IDS)
 def test_env_checker(env_id):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
