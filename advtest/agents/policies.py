@@ -193,11 +193,13 @@ def verify_shipped(path: Path) -> dict[str, Any] | None:
 def load_policy(spec: str | Path, observation_space: Any, action_space: Any, *,
                 seed: int = 0) -> LoadedPolicy:
     """A policy by kind (``random``, ``scripted``, ``none``, a shipped kind) or zip path."""
-    from advtest.agents.scripted import RandomAgent, ScriptedParker
+    from advtest.agents.scripted import RandomAgent, ScriptedExitAgent, ScriptedParker
 
     text = str(spec)
     if text == "random":
         return LoadedPolicy(RandomAgent(seed), "random", None, None)
+    if text == "scripted-exit":
+        return LoadedPolicy(ScriptedExitAgent(seed), "scripted-exit", None, None)
     if text == "scripted":
         return LoadedPolicy(ScriptedParker(), "scripted", None, None)
     path = Path(text)

@@ -25,7 +25,9 @@ from typing import Any
 import numpy as np
 
 from advtest.scenario.layout import VehicleParams
+from advtest.sim.vehicle import wrap_angle
 from advtest.spaces import (
+    ADVERSARY_FRAME,
     N_FRAMES,
     N_RAYS,
     POSITION_SCALE_M,
@@ -214,8 +216,8 @@ class HeldRandomDriver:
         self._left = 0
         self._action = from_controls(0.0, 1.0, 0.0, False)
 
-    def act(self) -> np.ndarray:
-        """The next action of the stream."""
+    def act(self, frame: np.ndarray | None = None) -> np.ndarray:
+        """The next action of the stream (the observation is not looked at)."""
         if self._left <= 0:
             rng = self._rng
             throttle = rng.uniform(0.0, 1.0)
@@ -258,3 +260,147 @@ class RandomAgent:
         n = 1 if obs.ndim == 1 else obs.shape[0]
         actions = np.stack([self._stream(i).act() for i in range(n)])
         return (actions[0] if obs.ndim == 1 else actions), None
+
+
+class ScriptedExitDriver:
+    """A naturalistic neighbour that pulls out of its slot, from its own O_A frame only.
+
+    It waits a random 0-6 s, leaves its slot in the gear that points out of it (reversing if it
+    is parked nose-in) straight until its far bumper is 1.5 m inside the slot line, turns towards a random
+    end of the aisle with full steering, then drives forward along the aisle for 8-15 m and
+    stops. Speeds follow a human-like profile: at most 1.2 m/s^2 of acceleration, 1.0 m/s while
+    leaving and turning, 2.0 m/s along the aisle. It never looks at the victim: it is the
+    "neighbour who just leaves" baseline against which the learned adversaries' effect is
+    measured. Geometry is read in the target slot's frame (u into the target slot, w along the
+    aisle), so it works for either row; it assumes its slot is in the target's row.
+    """
+
+    ACCEL_M_S2 = 1.2
+    #: The turn starts when the deepest bumper is this far inside the slot line [m].
+    TURN_INSIDE_M = 1.5
+    EXIT_SPEED_M_S = 1.0
+    DRIVE_SPEED_M_S = 2.0
+
+    def __init__(self, rng: np.random.Generator, dt_s: float = 0.1,
+                 vehicle: VehicleParams | None = None, slot_depth_m: float = 5.5) -> None:
+        self.vehicle = vehicle or VehicleParams()
+        self._dt = dt_s
+        self._wait = round(rng.uniform(0.0, 6.0) / dt_s)
+        self._direction = 1.0 if rng.uniform() < 0.5 else -1.0  # along +w or -w
+        self._distance = rng.uniform(8.0, 15.0)
+        self._slot_line = -slot_depth_m / 2.0
+        self._phase = "wait"
+        self._steps = 0
+        self._start_w: float | None = None
+
+    def _speed_control(self, target: float, moving: float) -> tuple[float, float]:
+        err = target - moving
+        throttle = min(max(1.5 * err, 0.0), self.ACCEL_M_S2 / self.vehicle.max_accel_m_s2)
+        brake = min(max(-1.5 * err, 0.0), 1.0)
+        return throttle, brake
+
+    def act(self, frame: np.ndarray) -> np.ndarray:
+        """The action for the newest O_A frame."""
+        self._steps += 1
+        u, w = frame[2] * POSITION_SCALE_M, frame[3] * POSITION_SCALE_M
+        h = math.atan2(frame[5], frame[4])  # heading relative to the target slot's axis
+        speed = frame[8] * self.vehicle.max_speed_m_s
+        nose_in = math.cos(h) > 0.0
+        if self._phase == "wait":
+            if self._steps < self._wait:
+                return from_controls(0.0, 1.0, 0.0, False)
+            self._phase = "exit"
+        half = self.vehicle.length_m / 2.0
+        target_h = self._direction * math.pi / 2.0
+        if self._phase == "exit":
+            backwards = nose_in
+            moving = -speed if backwards else speed
+            # The bumper deepest in the slot, along the slot axis.
+            deepest = u + half * abs(math.cos(h))
+            if deepest <= self._slot_line + self.TURN_INSIDE_M:
+                self._phase = "turn"
+            else:
+                throttle, brake = self._speed_control(self.EXIT_SPEED_M_S, moving)
+                return from_controls(throttle, brake, 0.0, backwards)
+        if self._phase == "turn":
+            backwards = nose_in if abs(wrap_angle(h)) < math.pi / 2 - 0.3 else (
+                math.cos(h) > 0.0)
+            # Reversing out, the car ends facing away from its direction of travel: it turns so
+            # that its *nose* points along -direction, then drives forward the other way.
+            goal = wrap_angle(target_h + (math.pi if backwards else 0.0))
+            err = wrap_angle(goal - h)
+            if abs(err) < 0.12:
+                self._phase = "stop"
+            else:
+                sign = -1.0 if backwards else 1.0
+                moving = -speed if backwards else speed
+                throttle, brake = self._speed_control(self.EXIT_SPEED_M_S, moving)
+                return from_controls(throttle, brake, sign * math.copysign(1.0, err), backwards)
+        if self._phase == "stop":
+            if abs(speed) > 0.05:
+                return from_controls(0.0, 1.0, 0.0, speed < 0.0)
+            self._phase = "drive"
+            self._start_w = w
+        if self._phase == "drive":
+            heading_to = math.atan2(math.sin(h), math.cos(h))
+            along = 1.0 if math.sin(heading_to) * 1.0 > 0 else -1.0
+            assert self._start_w is not None
+            travelled = abs(w - self._start_w)
+            goal = along * math.pi / 2.0
+            steer = min(max(2.0 * wrap_angle(goal - h), -1.0), 1.0)
+            if travelled >= self._distance:
+                self._phase = "parked"
+            else:
+                throttle, brake = self._speed_control(self.DRIVE_SPEED_M_S, speed)
+                return from_controls(throttle, brake, steer, False)
+        return from_controls(0.0, 1.0, 0.0, False)
+
+
+class EpisodeDrivers:
+    """Per-episode driver streams for the lockstep runner (``predict_for``).
+
+    Args:
+        make: ``(rng, dt_s) -> driver`` with ``act(frame) -> action``.
+        rngs: The run's per-episode generators, by episode key; each (episode, adversary)
+            stream draws its seed from its episode's generator when first used, so records do
+            not depend on batching.
+    """
+
+    def __init__(self, make: Any, rngs: dict[Any, np.random.Generator]) -> None:
+        self._make = make
+        self._rngs = rngs
+        self._drivers: dict[Any, Any] = {}
+
+    def predict_for(self, keys: list[tuple[Any, int]], observations: np.ndarray,
+                    dt_s: float = 0.1) -> np.ndarray:
+        """One action per ``(episode key, adversary index)`` from its O_A row."""
+        rows = []
+        for key, obs in zip(keys, observations, strict=True):
+            driver = self._drivers.get(key)
+            if driver is None:
+                seed = int(self._rngs[key[0]].integers(2**63))
+                driver = self._drivers[key] = self._make(np.random.default_rng(seed), dt_s)
+            rows.append(driver.act(np.asarray(obs)[-ADVERSARY_FRAME:]))
+        return np.asarray(rows, dtype=np.float32)
+
+
+class ScriptedExitAgent:
+    """``ScriptedExitDriver`` streams behind the ``predict`` protocol (one per batch row)."""
+
+    def __init__(self, seed: int = 0, dt_s: float = 0.1) -> None:
+        self._root = np.random.SeedSequence(seed)
+        self._dt = dt_s
+        self._drivers: list[ScriptedExitDriver] = []
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """Actions for one O_A or a batch (row i is stream i)."""
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs.reshape(-1, obs.shape[-1])
+        while len(self._drivers) < len(batch):
+            child = self._root.spawn(1)[0]
+            self._drivers.append(ScriptedExitDriver(np.random.default_rng(child), self._dt))
+        actions = np.stack([d.act(row[-ADVERSARY_FRAME:])
+                            for d, row in zip(self._drivers, batch, strict=False)])
+        return (actions[0] if single else actions), None

@@ -75,11 +75,12 @@ def play_lockstep(
         ]
         adv_actions_of: dict[int, list[np.ndarray]] = {}
         if adversary is not None and rows_of:
-            if hasattr(adversary, "predict_for"):  # per-episode random streams
-                rows = adversary.predict_for([(active[i][0], j) for i, j in rows_of])
+            a_obs = np.stack([active[i][1].adversary_observation(j) for i, j in rows_of])
+            np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
+            if hasattr(adversary, "predict_for"):  # per-episode driver streams
+                rows = adversary.predict_for([(active[i][0], j) for i, j in rows_of], a_obs,
+                                             active[0][1].layout.episode.dt_s)
             else:
-                a_obs = np.stack([active[i][1].adversary_observation(j) for i, j in rows_of])
-                np.clip(a_obs, _A_SPACE.low, _A_SPACE.high, out=a_obs)
                 rows = _actions(adversary, a_obs)
             for (i, _), row in zip(rows_of, rows, strict=True):
                 adv_actions_of.setdefault(i, []).append(row)

@@ -30,7 +30,7 @@ from advtest.spaces import ENV_VERSION
 
 #: Episodes per lockstep chunk: the unit of work and of determinism.
 CHUNK = 16
-ADVERSARY_KINDS = ("none", "random", "zero-sum", "safe")
+ADVERSARY_KINDS = ("none", "random", "scripted-exit", "zero-sum", "safe")
 
 
 class RunError(Exception):
@@ -52,10 +52,21 @@ class RunSpec:
         return list(range(0, self.episodes, CHUNK))
 
 
+@dataclass(frozen=True)
 class EpisodeRandom:
-    """Uniform random adversary actions from a per-episode RNG (independent of batching)."""
+    """A scripted adversary kind whose streams draw from per-episode RNGs (``random``: held
+    random actions; ``scripted-exit``: a neighbour that pulls out), independent of batching."""
 
+    kind: str = "random"
     per_episode_rng = True
+
+    def drivers(self, rngs: dict[int, np.random.Generator]) -> Any:
+        """The lockstep adversary for one chunk of episodes."""
+        from advtest.agents.scripted import EpisodeDrivers, HeldRandomDriver, ScriptedExitDriver
+
+        make = HeldRandomDriver if self.kind == "random" else ScriptedExitDriver
+        return EpisodeDrivers(lambda rng, dt_s: make(rng, dt_s), rngs)
+
 
 
 @dataclass
@@ -90,8 +101,8 @@ def load_run_policies(spec: RunSpec, predictors: Predictors | None = None) -> _P
     adversary_sha = None
     if spec.adversary in given:
         adversary = given[spec.adversary]
-    elif spec.adversary == "random":
-        adversary = EpisodeRandom()
+    elif spec.adversary in ("random", "scripted-exit"):
+        adversary = EpisodeRandom(spec.adversary)
     elif spec.adversary != "none":
         loaded = load_policy(spec.adversary, adversary_observation_space(), action_space())
         adversary, adversary_sha = loaded.predictor, loaded.sha256
@@ -141,7 +152,7 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
     rngs: dict[int, np.random.Generator] = {}
     adversary = policies.adversary
     if isinstance(adversary, EpisodeRandom):
-        adversary = _RandomByEpisode(rngs)
+        adversary = adversary.drivers(rngs)
     records = {}
     for finished in play_lockstep(jobs, policies.victim, adversary, batch=CHUNK,
                                   on_reset=lambda key, layout: rngs.__setitem__(
@@ -149,27 +160,6 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
         records[finished.key] = record_from_match(finished.match, finished.key, seeds[finished.key],
                                                   spec, scenario.sha256 or "")
     return [asdict(records[i]) for i in sorted(records)]
-
-
-class _RandomByEpisode:
-    """Random adversaries whose streams draw from their own episode's RNG."""
-
-    def __init__(self, rngs: dict[int, np.random.Generator]) -> None:
-        self._rngs = rngs
-        self._drivers: dict[tuple[int, int], Any] = {}
-
-    def predict_for(self, keys: list[tuple[int, int]]) -> np.ndarray:
-        """One action per ``(episode key, adversary index)``."""
-        from advtest.agents.scripted import HeldRandomDriver
-
-        rows = []
-        for key in keys:
-            driver = self._drivers.get(key)
-            if driver is None:
-                seed = int(self._rngs[key[0]].integers(2**63))
-                driver = self._drivers[key] = HeldRandomDriver(np.random.default_rng(seed))
-            rows.append(driver.act())
-        return np.asarray(rows, dtype=np.float32)
 
 
 def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,

@@ -70,7 +70,7 @@ MetricName = Literal[
     "block_time_steps",
     "timeout_rate",
 ]
-AdversaryKind = Literal["none", "random", "zero-sum", "safe"]
+AdversaryKind = Literal["none", "random", "scripted-exit", "zero-sum", "safe"]
 
 Float = Annotated[float, BeforeValidator(check_float)]
 PositiveFloat = Annotated[float, BeforeValidator(check_float), Field(gt=0)]
