@@ -1,18 +1,16 @@
-# Zero-sum adversary (paper eq. 2, R_A = -R_V) against the frozen shipped victim, stage 1:
-# advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml \
-#   --out policies/adversary_zero_sum_stage1.zip
-# It learns to ram from one of its two starts (nose-in or nose-out) and plateaus there (victim
-# success ~47% from 500k to 800k steps); stage 2 (adversary_zero_sum_stage2.yaml) continues it
-# with a larger entropy bonus, which unlocks the other start.
+# The zero-sum adversary (R_A = -R_V) against the shipped victim in `adjacent_exit`, on the
+# rigid-body world (env version 1), with the batched training env (one process, B matches).
+# `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --scenario adjacent_exit --out policies/adversary_zero_sum.zip`
 seed: 11
-n_envs: 4
+vec_env: batched
+n_envs: 32
 net_arch: [128, 128]
 ppo:
-  total_timesteps: 800000
+  total_timesteps: 600000
   learning_rate: 0.0003
-  n_steps: 1024
-  batch_size: 512
-  n_epochs: 10
+  n_steps: 128              # x 32 matches = 4096 samples per rollout
+  batch_size: 1024
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -22,3 +20,4 @@ ppo:
 eval:
   episodes: 160
   every: 100000
+  final_episodes: 500

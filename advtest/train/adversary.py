@@ -117,9 +117,21 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         curve_path.write_text("env_steps,wall_s,victim_success,victim_collision_rate,"
                               "collisions_all,collisions_env,block_time_steps,timeout_rate\n")
 
-    vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"], seed=seed + state["steps"],
-                       env_kwargs={"scenario": scenario, "victim": victim, "reward_mode": mode},
-                       vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
+    frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
+    if cfg.get("vec_env", "subproc") == "batched":
+        # One process, B matches in lockstep, one victim forward pass per step (fast).
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from advtest.envs.batched import BatchedAdversarialVecEnv
+
+        vec = VecMonitor(BatchedAdversarialVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
+                                                  seed=seed + state["steps"]))
+    else:
+        vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"],
+                           seed=seed + state["steps"],
+                           env_kwargs={"scenario": scenario, "victim": victim,
+                                       "reward_mode": mode},
+                           vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
     ckpt = work / "last.zip"
     arch = list(cfg["net_arch"])
     hyper = ppo_hyperparameters(p)
@@ -133,7 +145,6 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
                                                      "log_std_init": p["log_std_init"]},
                     seed=seed, device="cpu", verbose=0, **hyper)
-    frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
     done0 = int(state["steps"])
 
     def track(done: int) -> None:
@@ -143,12 +154,20 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         model.save(str(ckpt))
         state.save()
 
+    select = cfg.get("select")  # a stopping rule fixed in the config, before training
+
     def evaluate(done: int, model: Any) -> None:
         result = evaluate_pair(frozen_victim, model, scenario, ev["episodes"], seed + 1000)
         with curve_path.open("a", newline="") as handle:
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
         print(f"{reward} {done}: {result}", flush=True)
+        if select is not None and result["collisions_env"] <= float(select["max_collisions_env"]):
+            best = state.get("selected")
+            if best is None or result["victim_success"] < best["victim_success"]:
+                model.save(str(work / "selected.zip"))
+                state["selected"] = {"env_steps": done, **result}
+                state.save()
 
     callback = [periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
                                   (ev["every"], evaluate)), co_policy_sync()]
@@ -157,9 +176,19 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         model.save(str(ckpt))
         state.save()
     vec.close()
+    kept: dict[str, Any] = {"env_steps": int(state["steps"]), "rule": "last checkpoint"}
+    if select is not None and state.get("selected") is not None:
+        # The rule: of the periodic evaluations with at most max_collisions_env adversary
+        # collisions with parked cars and walls per episode, the one with the lowest victim
+        # success (the strongest attack that stays inside the safety bound).
+        model = PPO.load(str(work / "selected.zip"), device="cpu")
+        kept = {"env_steps": int(state["selected"]["env_steps"]),
+                "rule": f"lowest victim success among evaluations with collisions_env <= "
+                        f"{select['max_collisions_env']}"}
     model.save(str(out))
     final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)
     return {
+        "kept_checkpoint": kept,
         "env_steps": int(state["steps"]) + (0 if init is None else 0),
         "init": str(init) if init else None,
         "wall_time_s": round(state["wall_s"], 1),

@@ -56,7 +56,8 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
     work_curve = _point_curve_at_published(summary, out)
-    command = f"advtest train adversary --reward {reward} --config {config} --out {out}"
+    command = (f"advtest train adversary --reward {reward} --config {config} "
+               f"--victim {victim} --scenario {scenario} --out {out}")
     if init is not None:
         command += f" --init {init}"
     entry = write_manifest_entry(out, {
