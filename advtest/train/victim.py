@@ -375,6 +375,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         print(f"ppo {done}: success {result.success_rate:.3f} {result.by_alignment}", flush=True)
         if result.success_rate > state["best"]:
             state["best"] = result.success_rate
+            state["best_phase"] = f"ppo after {done} PPO steps"
             model.save(str(work / "best.zip"))
         state.save()
 
@@ -388,6 +389,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
 
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
+    provenance = victim_provenance(best, cfg, state.get("best_phase"))
     final = evaluate_victim(best, cfg["scenario"], int(ev.get("final_episodes", 1000)), 12345)
     state["phase"] = "done"
     state.save()
@@ -404,4 +406,28 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
             "terminations": final.terminations,
         },
         "net_arch": list(cfg["net_arch"]),
+        **provenance,
+    }
+
+
+def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None) -> dict[str, Any]:
+    """How the kept weights were made, stated from the weights themselves.
+
+    ``num_timesteps`` of the kept model is the number of PPO environment steps whose updates
+    reached it (0 when the kept checkpoint is the imitation one, before any PPO update).
+    """
+    bc = cfg["bc"]
+    ppo_steps = int(getattr(model, "num_timesteps", 0))
+    kept = best_phase or ("imitation (before any PPO update)" if ppo_steps == 0 else "ppo")
+    return {
+        "algorithm": "imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
+                     "imitation (BC + DAgger); PPO fine-tuning did not improve it",
+        "method": {
+            "imitation": f"behaviour cloning on {bc['demo_episodes']} noisy demonstrations of "
+                         f"the scripted parker, then {bc['dagger_rounds']} DAgger rounds of "
+                         f"{bc['dagger_episodes']} episodes",
+            "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
+            "ppo_steps_in_kept_weights": ppo_steps,
+            "kept_checkpoint": kept,
+        },
     }
