@@ -72,7 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a victim against a scenario's adversaries")
     p.add_argument("scenario", help="scenario file or shipped stem")
     p.add_argument("--adversary", default="none",
-                   help="none, random, zero-sum, safe (shipped) or a .zip (default none)")
+                   help="none, random, scripted-exit, zero-sum, safe (shipped), a .zip, or "
+                        "trained:zero-sum / trained:safe (trained against --victim in this "
+                        "scenario, cached; see `advtest attack`) (default none)")
     p.add_argument("--episode", type=_non_negative, default=None,
                    help="replay only this episode index of the run (with the run's --seed)")
     _add_run_options(p, episodes=100, out="runs/latest")
@@ -107,6 +109,19 @@ def build_parser() -> argparse.ArgumentParser:
     ta.add_argument("--scenario", default="adjacent_exit")
     ta.add_argument("--out", type=Path, required=True)
     ta.add_argument("--no-progress", action="store_true")
+
+    p = sub.add_parser("attack", help="train (or reuse from the cache) an adversary against "
+                                      "this victim in this scenario")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--reward", choices=("zero-sum", "safe"), default="zero-sum")
+    p.add_argument("--config", type=Path, default=None,
+                   help="training config (default configs/adversary_<reward>.yaml)")
+    p.add_argument("--steps", type=_positive, default=None, help="PPO step budget override")
+    p.add_argument("--seed", type=_non_negative, default=0, help="training seed offset")
+    p.add_argument("--cache", type=Path, default=None,
+                   help="cache folder (default $ADVTEST_CACHE or ~/.cache/advtest)")
+    p.add_argument("--no-progress", action="store_true")
 
     p = sub.add_parser("falsify", help="search a scenario's distributions for victim failures")
     p.add_argument("scenario", help="scenario file or shipped stem")
@@ -174,10 +189,17 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}")
         return 0
     if args.command == "run":
+        from advtest.attack import attack, parse_trained
         from advtest.harness.study import run_command
 
+        adversary = args.adversary
+        reward = parse_trained(adversary)
+        if reward is not None:
+            # An adversary trained against this victim in this scenario (cached).
+            adversary = str(attack(args.scenario, args.victim, reward,
+                                   progress=not args.no_progress).path)
         results = run_command(
-            args.scenario, victim=args.victim, adversary=args.adversary, episodes=args.episodes,
+            args.scenario, victim=args.victim, adversary=adversary, episodes=args.episodes,
             seed=args.seed, workers=args.workers or _workers_default(), backend=args.backend,
             out=args.out, resume=args.resume, address=args.address, episode=args.episode,
             progress=not args.no_progress)
@@ -223,6 +245,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return train_adversary_command(args.reward, config, args.out, init=args.init,
                                        victim=args.victim, scenario=args.scenario,
                                        progress=not args.no_progress)
+    if args.command == "attack":
+        from advtest.attack import attack_command
+
+        return attack_command(args.scenario, args.victim, args.reward, config=args.config,
+                              steps=args.steps, seed=args.seed, cache=args.cache,
+                              progress=not args.no_progress)
     if args.command == "falsify":
         from advtest.falsify import falsify_command
 

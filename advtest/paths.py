@@ -39,3 +39,16 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
     if path.exists() or path.suffix in (".yaml", ".yml") or "/" in str(name_or_path):
         return path
     return shipped_scenario(str(name_or_path))
+
+
+def configs_dir() -> Path:
+    """The folder of shipped training configs."""
+    return _shipped("configs")
+
+
+def config_path(name: str | Path) -> Path:
+    """A config path as given if it is a file, else the shipped config of that name."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    return configs_dir() / path.name

@@ -1,0 +1,222 @@
+"""``advtest attack``: adversaries trained against exactly this victim in exactly this scenario.
+
+A shipped adversary attacks the victim it was trained against; against any other victim, or in
+another scenario, it is a *transfer* attack, and a weak one. ``attack`` trains a fresh adversary
+against the given victim in the given scenario and keeps it in a content-addressed cache:
+
+    key = sha256(victim sha256, scenario sha256, reward, training config, advtest version,
+                 env version, seed)
+
+so that a second request with the same inputs reuses it. The cache folder is ``--cache DIR``, else
+``$ADVTEST_CACHE``, else ``$XDG_CACHE_HOME/advtest`` (``~/.cache/advtest``). Each entry is a
+folder ``attacks/<key>/`` holding ``adversary.zip``, ``config.yaml`` (the exact config trained)
+and ``meta.json`` (inputs, budget, evaluation, the zip's sha256); training artefacts (checkpoints,
+curve) stay inside it. A lock file serialises two processes asking for the same key.
+
+The ``safe`` reward follows the paper: it continues from the zero-sum adversary of the same
+victim and scenario (trained first, or taken from the cache).
+
+Elsewhere, the adversary spelling ``trained:zero-sum`` / ``trained:safe`` (``advtest run``,
+``advtest study``, ``expect:`` sections, the pytest fixture) means "an adversary trained against
+the victim under test in this scenario", resolved here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import json
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: The adversary spelling that asks for a victim-specific adversary.
+TRAINED_PREFIX = "trained:"
+REWARDS = ("zero-sum", "safe")
+
+
+def default_cache() -> Path:
+    """The cache folder: ``$ADVTEST_CACHE``, else ``$XDG_CACHE_HOME/advtest``, else ~/.cache."""
+    if os.environ.get("ADVTEST_CACHE"):
+        return Path(os.environ["ADVTEST_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "advtest"
+
+
+def default_config(reward: str) -> Path:
+    """The shipped training config of a reward kind."""
+    from advtest.paths import config_path
+
+    return config_path(f"adversary_{reward.replace('-', '_')}.yaml")
+
+
+def parse_trained(adversary: str) -> str | None:
+    """The reward of a ``trained:<reward>`` spelling, None for any other adversary."""
+    if not adversary.startswith(TRAINED_PREFIX):
+        return None
+    reward = adversary[len(TRAINED_PREFIX):]
+    if reward not in REWARDS:
+        raise ValueError(f"adversary {adversary!r}: after {TRAINED_PREFIX!r} expected one of "
+                         f"{', '.join(REWARDS)}")
+    return reward
+
+
+@dataclass
+class Attack:
+    """A cached adversary and how it was made."""
+
+    path: Path
+    key: str
+    cached: bool
+    meta: dict[str, Any]
+
+
+def _sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _victim_sha256(victim: str) -> str:
+    from advtest.agents.policies import sha256_of, shipped_policy_path
+
+    if victim == "scripted":  # code, not weights: keyed by the advtest version
+        from advtest import __version__
+
+        return _sha256_bytes(f"builtin:scripted:{__version__}".encode())
+    path = Path(victim)
+    if not victim.endswith(".zip"):
+        path = shipped_policy_path(victim)
+    if not path.is_file():
+        raise ValueError(f"victim {victim!r}: no policy file at {path} (attack needs a policy "
+                         "file to key the cache by its sha256)")
+    return sha256_of(path)
+
+
+def attack_config(reward: str, config: Path | None, steps: int | None) -> dict[str, Any]:
+    """The training config: the shipped one for the reward (or ``config``), ``steps`` applied."""
+    path = config or default_config(reward)
+    cfg = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    if steps is not None:
+        cfg["ppo"]["total_timesteps"] = int(steps)
+        every = max(1000, int(steps) // 4)
+        cfg["ppo"]["checkpoint_every"] = min(int(cfg["ppo"]["checkpoint_every"]), every)
+        cfg["eval"]["every"] = min(int(cfg["eval"]["every"]), every)
+        cfg["eval"]["episodes"] = min(int(cfg["eval"]["episodes"]), 64)
+        cfg["eval"]["final_episodes"] = min(int(cfg["eval"].get("final_episodes", 500)), 128)
+    return cfg
+
+
+def attack_key(*, victim_sha256: str, scenario_sha256: str, reward: str, cfg: dict[str, Any],
+               seed: int) -> str:
+    """The cache key of an attack (hex sha256 of its canonical inputs)."""
+    from advtest import __version__
+    from advtest.spaces import ENV_VERSION
+
+    payload = json.dumps({"victim": victim_sha256, "scenario": scenario_sha256,
+                          "reward": reward, "config": cfg, "advtest": __version__,
+                          "env_version": ENV_VERSION, "seed": seed}, sort_keys=True)
+    return _sha256_bytes(payload.encode())
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def attack(scenario: str, victim: str, reward: str, *, config: Path | None = None,
+           steps: int | None = None, seed: int = 0, cache: Path | None = None,
+           progress: bool = True, log: Any = print) -> Attack:
+    """Train (or fetch from the cache) an adversary against ``victim`` in ``scenario``.
+
+    Args:
+        scenario: Scenario file or shipped stem.
+        victim: Victim policy kind or zip path (the adversary trains against its weights).
+        reward: ``zero-sum`` or ``safe`` (safe continues from the zero-sum attack).
+        config: Training config (default the shipped ``configs/adversary_<reward>.yaml``).
+        steps: Override the config's PPO step budget.
+        seed: Added to the config's seed; part of the key.
+        cache: Cache folder (default ``default_cache()``).
+        progress: Progress bar while training.
+        log: Where one-line status messages go.
+    """
+    if reward not in REWARDS:
+        raise ValueError(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
+    from advtest.paths import resolve_scenario
+    from advtest.scenario.loader import load_scenario
+
+    scenario_path = resolve_scenario(scenario)
+    spec = load_scenario(scenario_path)
+    if not spec.adversaries:
+        raise ValueError(f"scenario {scenario!r} has no adversary to train")
+    cache = cache or default_cache()
+    cfg = attack_config(reward, config, steps)
+    v_sha = _victim_sha256(victim)
+    s_sha = spec.sha256 or _sha256_bytes(Path(scenario_path).read_bytes())
+    key = attack_key(victim_sha256=v_sha, scenario_sha256=s_sha, reward=reward, cfg=cfg,
+                     seed=seed)
+    folder = cache / "attacks" / key
+    zip_path, meta_path = folder / "adversary.zip", folder / "meta.json"
+    with _locked(cache / "attacks" / f"{key}.lock"):
+        if zip_path.is_file() and meta_path.is_file():
+            meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            from advtest.agents.policies import sha256_of
+
+            if sha256_of(zip_path) == meta.get("sha256"):
+                log(f"attack: cached {reward} adversary for this victim and scenario "
+                    f"({folder})")
+                return Attack(zip_path, key, True, meta)
+            log(f"attack: cache entry {folder} does not match its sha256; retraining")
+        init = None
+        if reward == "safe":
+            base = attack(scenario, victim, "zero-sum", steps=steps, seed=seed, cache=cache,
+                          progress=progress, log=log)
+            init = base.path
+        folder.mkdir(parents=True, exist_ok=True)
+        config_file = folder / "config.yaml"
+        cfg_to_train = dict(cfg)
+        cfg_to_train["seed"] = int(cfg["seed"]) + seed
+        config_file.write_text(yaml.safe_dump(cfg_to_train, sort_keys=False), encoding="utf-8")
+        log(f"attack: training a {reward} adversary against {victim} in {spec.name} "
+            f"({cfg['ppo']['total_timesteps']} PPO steps) into {folder}")
+        from advtest.train.adversary import train_adversary
+
+        t0 = time.monotonic()
+        summary = train_adversary(reward, config_file, zip_path, init=init, victim=victim,
+                                  scenario=str(scenario_path), progress=progress)
+        from advtest import __version__
+        from advtest.agents.policies import sha256_of
+        from advtest.spaces import ENV_VERSION
+
+        meta = {
+            "key": key, "reward": reward, "victim": victim, "victim_sha256": v_sha,
+            "scenario": spec.name, "scenario_path": str(scenario_path),
+            "scenario_sha256": s_sha, "seed": seed, "init": str(init) if init else None,
+            "advtest_version": __version__, "env_version": ENV_VERSION,
+            "wall_time_s": round(time.monotonic() - t0, 1), "sha256": sha256_of(zip_path),
+            **{k: v for k, v in summary.items() if k != "curve"},
+        }
+        meta_path.write_text(json.dumps(meta, indent=1, default=str), encoding="utf-8")
+        return Attack(zip_path, key, False, meta)
+
+
+def attack_command(scenario: str, victim: str, reward: str, *, config: Path | None,
+                   steps: int | None, seed: int, cache: Path | None, progress: bool) -> int:
+    """``advtest attack``: print the cached adversary's path and its evaluation."""
+    result = attack(scenario, victim, reward, config=config, steps=steps, seed=seed,
+                    cache=cache, progress=progress)
+    evaluation = result.meta.get("eval_500", {})
+    success = evaluation.get("victim_success")
+    figure = f", victim success {success:.1%} in its evaluation" if success is not None else ""
+    print(f"{result.path} ({'cached' if result.cached else 'trained'}{figure})")
+    return 0

@@ -1,0 +1,78 @@
+"""``advtest attack``: victim-specific adversaries trained once, then reused from the cache."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from advtest import attack as attack_mod
+from advtest.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TINY = {
+    "seed": 3, "vec_env": "batched", "n_envs": 4, "net_arch": [16, 16],
+    "ppo": {"total_timesteps": 64, "learning_rate": 0.0003, "n_steps": 16, "batch_size": 32,
+            "n_epochs": 1, "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2,
+            "ent_coef": 0.0, "log_std_init": -0.5, "checkpoint_every": 64},
+    "eval": {"episodes": 2, "every": 64, "final_episodes": 2},
+}
+
+
+@pytest.fixture()
+def tiny_config(tmp_path: Path) -> Path:
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY), encoding="utf-8")
+    return path
+
+
+def test_attack_trains_once_then_reuses_the_cache(tmp_path, tiny_config, monkeypatch):
+    cache = tmp_path / "cache"
+    first = attack_mod.attack("adjacent_exit", "scripted", "zero-sum", config=tiny_config,
+                              cache=cache, progress=False, log=lambda *_: None)
+    assert not first.cached and first.path.is_file()
+    meta = json.loads((first.path.parent / "meta.json").read_text())
+    assert meta["victim_sha256"] and meta["scenario"] == "adjacent_exit"
+    assert meta["reward"] == "zero-sum" and meta["env_version"] == 1
+    # Everything the training wrote is inside the cache entry.
+    assert all(str(p).startswith(str(cache)) for p in cache.rglob("*"))
+
+    def boom(*args, **kwargs):
+        raise AssertionError("a cache hit must not train")
+
+    monkeypatch.setattr("advtest.train.adversary.train_adversary", boom)
+    second = attack_mod.attack("adjacent_exit", "scripted", "zero-sum", config=tiny_config,
+                               cache=cache, progress=False, log=lambda *_: None)
+    assert second.cached and second.path == first.path and second.key == first.key
+    # Another seed is another key.
+    assert attack_mod.attack_key(victim_sha256="a", scenario_sha256="b", reward="zero-sum",
+                                 cfg=TINY, seed=0) != attack_mod.attack_key(
+        victim_sha256="a", scenario_sha256="b", reward="zero-sum", cfg=TINY, seed=1)
+
+
+def test_a_tampered_cache_entry_is_retrained(tmp_path, tiny_config):
+    cache = tmp_path / "cache"
+    first = attack_mod.attack("adjacent_exit", "scripted", "zero-sum", config=tiny_config,
+                              cache=cache, progress=False, log=lambda *_: None)
+    first.path.write_bytes(first.path.read_bytes() + b"x")
+    again = attack_mod.attack("adjacent_exit", "scripted", "zero-sum", config=tiny_config,
+                              cache=cache, progress=False, log=lambda *_: None)
+    assert not again.cached
+
+
+def test_trained_spelling_is_validated():
+    assert attack_mod.parse_trained("trained:safe") == "safe"
+    assert attack_mod.parse_trained("zero-sum") is None
+    with pytest.raises(ValueError, match="expected one of"):
+        attack_mod.parse_trained("trained:evil")
+
+
+def test_attack_command_prints_the_path(tmp_path, tiny_config, capsys):
+    code = main(["attack", "adjacent_exit", "--victim", "scripted", "--config", str(tiny_config),
+                 "--cache", str(tmp_path / "c"), "--no-progress"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "adversary.zip" in out and "trained" in out
