@@ -8,87 +8,9 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Iterator
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
 
-Termination = Literal["success", "victim_collision", "timeout", "policy_fault"]
-TERMINATIONS: tuple[str, ...] = ("success", "victim_collision", "timeout", "policy_fault")
-#: Parties the adversary can hit, as keys of ``EpisodeRecord.adversary_collisions``.
-ADVERSARY_PARTIES: tuple[str, ...] = ("victim", "environment", "wall")
-
-
-@dataclass
-class EpisodeRecord:
-    """The outcome of one episode.
-
-    Attributes:
-        episode: Episode index within the run (0-based).
-        seed: The episode's seed, derived from the run seed and ``episode``.
-        scenario: Scenario name.
-        scenario_sha256: sha256 of the scenario file's bytes.
-        scenario_path: The scenario file as given to the run (for the replay command).
-        run_seed: The run's seed; with ``episode`` it replays this episode exactly.
-        victim: Victim policy label (path or kind).
-        adversary: Adversary kind or path (``none``, ``random``, ``zero-sum``, ``safe``, a zip).
-        alignment: The target alignment of this episode, ``front`` or ``rear``.
-        termination: Why the episode ended.
-        success: Whether the victim parked.
-        steps: Control steps played.
-        duration_s: Simulated time in seconds.
-        alignment_error_deg: Absolute heading error of the victim against the target alignment at
-            the episode's end, degrees in [0, 180].
-        position_error_m: Distance of the victim's centre from the target centre at the end.
-        reverse_changes: Number of gear changes of the victim (forward<->reverse).
-        adversary_collisions: Contact-begin events of the adversaries by party
-            (``victim``, ``environment``, ``wall``).
-        victim_hit: What the victim collided with (``adversary``, ``environment``, ``wall``),
-            or None.
-        block_time_steps: Steps with an adversary inside the blocking area Ar_tgt.
-        min_distance_av_m: Minimum centre distance between an adversary and the victim, None if
-            there is no adversary.
-        fault: Description of a policy fault (NaN/inf/out-of-range action), else None.
-        trajectory: ``{"dt_s": float, "victim": [[x, y, heading], ...],
-            "adversaries": [[[x, y, heading], ...], ...]}``, decimated to at most a few
-            hundred poses.
-        layout: ``Layout.to_dict()`` of the episode's scene.
-    """
-
-    episode: int
-    seed: int
-    scenario: str
-    scenario_sha256: str
-    scenario_path: str
-    run_seed: int
-    victim: str
-    adversary: str
-    alignment: str
-    termination: str
-    success: bool
-    steps: int
-    duration_s: float
-    alignment_error_deg: float
-    position_error_m: float
-    reverse_changes: int
-    adversary_collisions: dict[str, int] = field(
-        default_factory=lambda: {party: 0 for party in ADVERSARY_PARTIES}
-    )
-    victim_hit: str | None = None
-    block_time_steps: int = 0
-    min_distance_av_m: float | None = None
-    fault: str | None = None
-    trajectory: dict[str, Any] = field(default_factory=dict)
-    layout: dict[str, Any] = field(default_factory=dict)
-
-    def to_json(self) -> str:
-        """One JSON line (no trailing newline), keys in a stable order."""
-        return json.dumps(asdict(self), separators=(",", ":"), allow_nan=False)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> EpisodeRecord:
-        """Build a record from a parsed JSON line; unknown keys are ignored for forward compat."""
-        known = {f for f in cls.__dataclass_fields__}
-        return cls(**{k: v for k, v in data.items() if k in known})
+from advtest.records import ADVERSARY_PARTIES, TERMINATIONS, EpisodeRecord  # noqa: F401
 
 
 def replay_command(record: EpisodeRecord) -> str:
