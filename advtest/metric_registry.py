@@ -215,18 +215,18 @@ BY_KEY: dict[str, Metric] = {m.key: m for m in METRICS}
 RATE_METRICS: tuple[str, ...] = tuple(m.key for m in METRICS if m.kind == "rate")
 #: Keys of the mean metrics (Student t interval, Welch test).
 MEAN_METRICS: tuple[str, ...] = tuple(m.key for m in METRICS if m.kind == "mean")
-#: Keys baselines and ``compare`` look at, in report order.
+#: Keys baselines and ``compare`` look at, in report order (that of a029d3f, new keys after).
 COMPARED_METRICS: tuple[str, ...] = (
     "success_rate",
     "alignment_error_deg",
-    "alignment_error_success_deg",
     "reverse_changes",
     "timeout_rate",
     "collisions_all",
     "collisions_env",
     "victim_collision_rate",
-    "adversary_victim_contact_rate",
     "block_time_steps",
+    "adversary_victim_contact_rate",
+    "alignment_error_success_deg",
     "victim_impact_speed_mean_m_s",
 )
 

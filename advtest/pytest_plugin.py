@@ -19,11 +19,11 @@ expectation is violated; too few episodes to tell is a pass, never a flaky failu
 - ``metric >= v`` fails when the upper bound of the one-sided interval at ``confidence`` is
   below ``v`` (``>``: at or below); ``metric <= v`` fails when the lower bound is above ``v``
   (``<``: at or above);
-- rate metrics (``success_rate``, ``victim_collision_rate``, ``timeout_rate``,
-  ``policy_fault_rate``) use the one-sided Wilson score interval, mean metrics
-  (``alignment_error_deg``, ``reverse_changes``, ``collisions_all``, ``collisions_env``,
-  ``block_time_steps``) the one-sided Student t interval (the two-sided interval at level
-  ``2 * confidence - 1``, one bound of it);
+- rate metrics use the one-sided Wilson score interval, mean metrics the one-sided Student t
+  interval (the two-sided interval at level ``2 * confidence - 1``, one bound of it), a maximum
+  its observed value; which metric is which is ``advtest.metric_registry`` (docs/metrics.md).
+  A metric over a subset of the episodes (``alignment_error_success_deg``: the successes) is
+  tested on that subset; with no episode in it the gate passes (nothing to show);
 - a failure names the estimate, the interval, the episode count, the ``advtest run`` command
   that reproduces the whole run, and the replay commands of the first failing episodes.
 
@@ -68,16 +68,31 @@ DEFAULT_WORKERS = 1
 
 #: Significance level of the baseline regression tests (two-sided).
 BASELINE_ALPHA = 0.05
-#: How much worse a mean metric may get, in its unit, before a significant change fails.
-MEAN_TOLERANCES: dict[str, float] = {
-    "alignment_error_deg": 2.0,  # degrees
-    "reverse_changes": 0.5,  # gear changes per episode
-    "collisions_all": 0.25,  # adversary collision events per episode
-    "collisions_env": 0.25,  # adversary collision events per episode
-    "block_time_steps": 10.0,  # control steps per episode
-}
-#: Metrics where a higher value is better; for every other metric lower is better.
-HIGHER_IS_BETTER = frozenset({"success_rate"})
+# ``MEAN_TOLERANCES`` (how much worse a mean metric may get, in its unit, before a significant
+# change fails) and ``HIGHER_IS_BETTER`` (metrics where a higher value is better) come from the
+# registry (``Metric.tolerance``, ``Metric.direction``; docs/metrics.md). They are module
+# attributes resolved on first use (``__getattr__`` below), so that loading this plugin in every
+# pytest session does not import advtest (whose import sets BLAS thread variables).
+
+
+def _mean_tolerances() -> dict[str, float]:
+    from advtest.metric_registry import METRICS
+
+    return {m.key: m.tolerance for m in METRICS if m.kind == "mean" and m.tolerance is not None}
+
+
+def _higher_is_better() -> frozenset[str]:
+    from advtest.metric_registry import METRICS
+
+    return frozenset(m.key for m in METRICS if m.higher_is_better)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "MEAN_TOLERANCES":
+        return _mean_tolerances()
+    if name == "HIGHER_IS_BETTER":
+        return _higher_is_better()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 #: Failing episodes shown in a gate failure.
 SHOWN_FAILURES = 5
 
@@ -279,17 +294,10 @@ class Result:
         Raises:
             ValueError: Unknown metric or operator, or a confidence outside [0.5, 1).
         """
-        from advtest.metrics import (
-            MEAN_METRICS,
-            RATE_METRICS,
-            episode_values,
-            mean_interval,
-            wilson_interval,
-        )
+        from advtest.metric_registry import metric as registry_metric
+        from advtest.metrics import mean_interval, wilson_interval
 
-        if metric not in RATE_METRICS and metric not in MEAN_METRICS:
-            raise ValueError(f"unknown metric {metric!r}; known: "
-                             f"{', '.join((*RATE_METRICS, *MEAN_METRICS))}")
+        m = registry_metric(metric)  # ValueError naming the key to use
         if op not in _OPS:
             raise ValueError(f"unknown operator {op!r}; use one of {', '.join(_OPS)}")
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
@@ -297,18 +305,26 @@ class Result:
             raise ValueError(f"threshold must be a finite number, got {value!r}")
         if not 0.5 <= confidence < 1.0:
             raise ValueError(f"confidence must be in [0.5, 1), got {confidence!r}")
-        values = episode_values(self.records)[metric]
+        # The episodes the metric is taken over (all, or a subset such as the successes).
+        pairs = [(r, m.value(r)) for r in self.records]
+        counted = [(r, float(v)) for r, v in pairs if v is not None]
+        values = [v for _, v in counted]
         n = len(values)
-        estimate = math.fsum(values) / n
+        method = {"rate": "Wilson", "mean": "Student t", "max": "observed"}[m.kind]
+        if n == 0:  # no episode counts (e.g. no success for a metric over successes): no data
+            return Verdict(metric, op, float(value), float(confidence), math.nan, -math.inf,
+                           math.inf, method, 0, False, ())
+        estimate = max(values) if m.kind == "max" else math.fsum(values) / n
         level = 2.0 * confidence - 1.0  # two-sided level whose one bound is the one-sided one
-        if metric in RATE_METRICS:
-            method = "Wilson"
+        if m.kind == "rate":
             lo, hi = (estimate, estimate) if level <= 0 else wilson_interval(
                 round(sum(values)), n, level)
             floor, ceiling = 0.0, 1.0
-        else:
-            method = "Student t"
+        elif m.kind == "mean":
             lo, hi = (estimate, estimate) if level <= 0 else mean_interval(values, level)
+            floor, ceiling = -math.inf, math.inf
+        else:  # a maximum has no interval: the observed value is the bound
+            lo = hi = estimate
             floor, ceiling = -math.inf, math.inf
         if op in (">=", ">"):
             lower, upper = floor, hi
@@ -316,8 +332,7 @@ class Result:
         else:
             lower, upper = lo, ceiling
             violated = lo > value if op == "<=" else lo >= value
-        failing = tuple(r.episode for r, v in zip(self.records, values, strict=True)
-                        if not _holds(v, op, value))
+        failing = tuple(r.episode for r, v in counted if not _holds(v, op, value))
         return Verdict(metric, op, float(value), float(confidence), float(estimate),
                        float(lower), float(upper), method, n, bool(violated), failing)
 
@@ -562,14 +577,18 @@ def baseline_path(request: pytest.FixtureRequest, name: str) -> Path:
 
 def baseline_data(result: Result) -> dict[str, Any]:
     """The readable baseline of a result: run identity, metrics with their 95% intervals."""
-    from advtest.metrics import COMPARED_METRICS
+    from advtest.metric_registry import COMPARED_METRICS
 
     s = result.spec
     metrics: dict[str, Any] = {}
     for key in COMPARED_METRICS:
+        value = result.metrics.get(key)
         ci = result.metrics.get(f"{key}_ci95")
-        metrics[key] = {"value": _round(result.metrics[key]),
-                        "ci95": [_round(ci[0]), _round(ci[1])] if ci else None}
+        entry = {"value": None if value is None else _round(value),
+                 "ci95": [_round(ci[0]), _round(ci[1])] if ci else None}
+        if f"{key}_episodes" in result.metrics:  # a metric over a subset of the episodes
+            entry["episodes"] = int(result.metrics[f"{key}_episodes"])
+        metrics[key] = entry
     return {
         "scenario": s.scenario,
         "scenario_sha256": result.condition.get("scenario_sha256"),
@@ -620,21 +639,31 @@ def compare_baseline(result: Result, baseline: Mapping[str, Any], *,
     """Metric-by-metric changes of ``result`` against a stored baseline (see module docs)."""
     from advtest.metrics import RATE_METRICS, compare, episode_values
 
-    tol = {**MEAN_TOLERANCES, **(tolerances or {})}
+    tol = {**_mean_tolerances(), **(tolerances or {})}
+    higher_is_better = _higher_is_better()
     stored = baseline.get("metrics") or {}
+    if "victim_collision_rate" in stored and "adversary_victim_contact_rate" not in stored:
+        raise BaselineFailure(
+            "advtest baseline predates the metric registry: its victim_collision_rate is the "
+            "adversary-victim contact rate, now adversary_victim_contact_rate "
+            "(victim_collision_rate now counts every victim collision; new: "
+            "alignment_error_success_deg, victim_impact_speed_mean_m_s); rewrite it with "
+            "--advtest-regen")
     base_metrics: dict[str, Any] = {}
     for key, entry in stored.items():
         if isinstance(entry, Mapping) and entry.get("value") is not None:
             base_metrics[key] = float(entry["value"])
             if entry.get("ci95"):
                 base_metrics[f"{key}_ci95"] = list(entry["ci95"])
+            if entry.get("episodes") is not None:
+                base_metrics[f"{key}_episodes"] = int(entry["episodes"])
     changes = compare(result.metrics, base_metrics, len(result.records),
                       int(baseline["episodes"]),
                       current_values=episode_values(result.records), alpha=alpha,
                       metrics=[k for k in stored if k in base_metrics])
     out = []
     for c in changes:
-        worse = c.delta < 0 if c.metric in HIGHER_IS_BETTER else c.delta > 0
+        worse = c.delta < 0 if c.metric in higher_is_better else c.delta > 0
         metric_tol = None if c.metric in RATE_METRICS else float(tol.get(c.metric, 0.0))
         beyond = True if metric_tol is None else abs(c.delta) > metric_tol
         out.append(BaselineChange(c.metric, c.baseline, c.current, c.p_value, c.test,

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from advtest.harness.records import EpisodeRecord
+from advtest.metric_registry import BY_KEY, METRICS
 from advtest.metrics import (
     MetricChange,
     compare,
@@ -186,7 +188,7 @@ def test_summarize_rates_and_means():
     assert m["by_alignment"]["rear"]["episodes"] == 2
 
 
-def test_summarize_collisions_and_victim_collision_rate():
+def test_summarize_collisions_and_adversary_victim_contact_rate():
     records = [
         record(0, collisions={"victim": 1, "environment": 2, "wall": 1}),  # C_all 4, C_E 3
         record(1, collisions={"victim": 0, "environment": 0, "wall": 1}),  # C_all 1, C_E 1
@@ -196,32 +198,92 @@ def test_summarize_collisions_and_victim_collision_rate():
     m = summarize(records)
     assert m["collisions_all"] == pytest.approx((4 + 1 + 0 + 2) / 4)
     assert m["collisions_env"] == pytest.approx((3 + 1 + 0 + 0) / 4)
+    assert m["adversary_victim_contact_rate"] == 0.75
+    assert m["adversary_victim_contact_rate_ci95"] == pytest.approx(list(wilson_interval(3, 4)))
+    # Every adversary-victim contact is a victim collision too.
     assert m["victim_collision_rate"] == 0.75
-    assert m["victim_collision_rate_ci95"] == pytest.approx(list(wilson_interval(3, 4)))
     assert m["block_time_steps"] == 2.0
     assert m["block_time_steps_ci95"][0] < 2.0 < m["block_time_steps_ci95"][1]
 
 
+def test_victim_collision_rate_counts_walls_parked_cars_and_adversaries():
+    records = [
+        record(0, success=False, victim_hit="wall"),
+        record(1, success=False, victim_hit="environment"),
+        record(2, success=False, victim_hit="adversary"),
+        record(3, collisions={"victim": 1, "environment": 0, "wall": 0}),  # brushed, parked
+        record(4),
+        record(5, success=False, termination="timeout"),
+        record(6, success=False, termination="victim_collision"),  # party unknown
+        record(7),
+    ]
+    m = summarize(records)
+    assert m["victim_collision_rate"] == 5 / 8
+    assert m["victim_collision_rate_ci95"] == pytest.approx(list(wilson_interval(5, 8)))
+    assert m["adversary_victim_contact_rate"] == 2 / 8
+
+
+def test_alignment_error_over_all_episodes_and_over_successes():
+    records = [
+        record(0, success=True, alignment_error_deg=1.0),
+        record(1, success=True, alignment_error_deg=3.0),
+        record(2, success=False, termination="timeout", alignment_error_deg=90.0),
+    ]
+    m = summarize(records)
+    assert m["alignment_error_deg"] == pytest.approx(94.0 / 3)  # the paper's A_err
+    assert m["alignment_error_success_deg"] == 2.0
+    assert m["alignment_error_success_deg_episodes"] == 2
+    lo, hi = mean_interval([1.0, 3.0])
+    assert m["alignment_error_success_deg_ci95"] == pytest.approx([max(0.0, lo), hi])
+    none = summarize([record(0, success=False, termination="timeout", alignment_error_deg=5.0)])
+    assert none["alignment_error_success_deg"] is None
+    assert none["alignment_error_success_deg_ci95"] is None
+    assert none["alignment_error_success_deg_episodes"] == 0
+
+
+def test_victim_impact_speed_mean_over_collisions_and_max():
+    records = [
+        replace(record(0, success=False, victim_hit="wall"), victim_impact_speed_m_s=2.0),
+        replace(record(1, success=False, victim_hit="adversary"), victim_impact_speed_m_s=1.0),
+        replace(record(2), victim_impact_speed_m_s=0.0),
+        replace(record(3), victim_impact_speed_m_s=0.0),
+    ]
+    m = summarize(records)
+    assert m["victim_impact_speed_mean_m_s"] == 1.5  # over the two episodes with a collision
+    assert m["victim_impact_speed_mean_m_s_episodes"] == 2
+    assert m["victim_impact_speed_max_m_s"] == 2.0
+    assert m["victim_impact_speed_max_m_s_ci95"] is None
+    # A contact that does not end the episode (physical world) still counts.
+    touch = replace(record(4), victim_impact_speed_m_s=0.4, victim_impact_with="environment")
+    assert summarize([touch])["victim_collision_rate"] == 1.0
+    # Records of the kinematic world lack the field: the metrics are null, not 0.
+    old = summarize([record(0, success=False, victim_hit="wall")])
+    assert old["victim_impact_speed_mean_m_s"] is None
+    assert old["victim_impact_speed_max_m_s"] is None
+
+
 def test_summarize_keys_types_and_json():
-    m = summarize([record(0), record(1, success=False)])
-    expected = {
-        "episodes",
-        "success_rate",
-        "alignment_error_deg",
-        "reverse_changes",
-        "collisions_all",
-        "collisions_env",
-        "victim_collision_rate",
-        "block_time_steps",
-        "timeout_rate",
-        "policy_fault_rate",
-        "by_alignment",
-    }
-    expected |= {f"{k}_ci95" for k in expected - {"episodes", "by_alignment"}}
+    records = [replace(record(0), victim_impact_speed_m_s=0.0),
+               replace(record(1, success=False, victim_hit="wall"), victim_impact_speed_m_s=1.0)]
+    m = summarize(records)
+    keys = [k for k in m if k not in ("episodes", "by_alignment") and not k.endswith(
+        ("_ci95", "_episodes"))]
+    # The registry's order; its first nine keys are those (and the order) of a029d3f.
+    assert keys == [metric.key for metric in METRICS]
+    assert keys[:9] == ["success_rate", "alignment_error_deg", "reverse_changes",
+                        "collisions_all", "collisions_env", "victim_collision_rate",
+                        "block_time_steps", "timeout_rate", "policy_fault_rate"]
+    expected = {"episodes", "by_alignment", *keys, *(f"{k}_ci95" for k in keys)}
+    expected |= {f"{metric.key}_episodes" for metric in METRICS if metric.subset}
     assert set(m) == expected
     for key, value in m.items():
         if key.endswith("_ci95"):
-            assert isinstance(value, list) and all(type(v) is float for v in value)
+            if key == "victim_impact_speed_max_m_s_ci95":
+                assert value is None  # a maximum has no interval
+            else:
+                assert isinstance(value, list) and all(type(v) is float for v in value), key
+        elif key.endswith("_episodes"):
+            assert type(value) is int
         elif key not in ("episodes", "by_alignment"):
             assert type(value) is float, key
     assert m["by_alignment"]["rear"] == {
@@ -242,7 +304,12 @@ def test_episode_values_match_summary():
     values = episode_values(records)
     m = summarize(records)
     for key, series in values.items():
-        assert sum(series) / len(series) == pytest.approx(m[key])
+        if BY_KEY[key].kind == "max":
+            assert not series and m[key] is None  # no impact-speed field in these records
+        elif series:
+            assert sum(series) / len(series) == pytest.approx(m[key])
+        else:
+            assert m[key] is None
 
 
 # --------------------------------------------------------------------------- compare

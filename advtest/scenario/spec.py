@@ -25,6 +25,7 @@ from pydantic import (
     model_validator,
 )
 
+from advtest.metric_registry import METRICS, unknown_metric_message
 from advtest.scenario.distributions import (
     AlignmentParam,
     Choice,
@@ -49,27 +50,9 @@ if TYPE_CHECKING:
 
     from advtest.scenario.layout import Layout
 
-#: Metric names an ``expect`` entry may name (the keys of ``results.json``'s ``metrics``).
-METRIC_NAMES = (
-    "success_rate",
-    "alignment_error_deg",
-    "reverse_changes",
-    "collisions_all",
-    "collisions_env",
-    "victim_collision_rate",
-    "block_time_steps",
-    "timeout_rate",
-)
-MetricName = Literal[
-    "success_rate",
-    "alignment_error_deg",
-    "reverse_changes",
-    "collisions_all",
-    "collisions_env",
-    "victim_collision_rate",
-    "block_time_steps",
-    "timeout_rate",
-]
+#: Metric names an ``expect`` entry may name (the keys of ``results.json``'s ``metrics``); the
+#: registry (``advtest.metric_registry``) defines them.
+METRIC_NAMES: tuple[str, ...] = tuple(m.key for m in METRICS)
 AdversaryKind = Literal["none", "random", "zero-sum", "safe"]
 
 Float = Annotated[float, BeforeValidator(check_float)]
@@ -268,10 +251,17 @@ class VehicleSpec(_Model):
 class Expectation(_Model):
     """A statistical expectation on one metric, checked by the pytest plugin."""
 
-    metric: MetricName = Field(description="Metric key of results.json.")
+    metric: str = Field(description="Metric key of results.json (docs/metrics.md).")
     op: Literal[">=", "<=", ">", "<"] = Field(description="Comparison against value.")
     value: Float = Field(description="Threshold, in the metric's unit.")
     confidence: Float = Field(default=0.95, gt=0, lt=1, description="Confidence level of the test.")
+
+    @field_validator("metric")
+    @classmethod
+    def _known_metric(cls, name: str) -> str:
+        if name not in METRIC_NAMES:
+            raise ValueError(unknown_metric_message(name, METRIC_NAMES))
+        return name
 
 
 class ScenarioSpec(_Model):
