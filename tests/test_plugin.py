@@ -123,6 +123,54 @@ def test_bad_expectations_are_value_errors(args):
         _result(_records([True])).evaluate(*args)
 
 
+def _hits(parties: list[str | None], success: bool = False) -> list[EpisodeRecord]:
+    records = _records([success] * len(parties))
+    for r, party in zip(records, parties, strict=True):
+        if party is not None:
+            r.victim_hit, r.termination, r.success = party, "victim_collision", False
+    return records
+
+
+def test_victim_collision_gate_counts_walls_and_parked_cars():
+    # 12 of 32 episodes end against a wall or a parked car, none against an adversary.
+    result = _result(_hits(["wall"] * 8 + ["environment"] * 4 + [None] * 20, success=True))
+    verdict = result.evaluate("victim_collision_rate", "<=", 0.05)
+    assert verdict.violated and verdict.estimate == 12 / 32
+    assert len(verdict.failing_episodes) == 12
+    assert not result.evaluate("adversary_victim_contact_rate", "<=", 0.05).violated
+
+
+def test_gate_over_successes_uses_only_the_successful_episodes():
+    records = _records([True] * 20 + [False] * 12, [1.0] * 20 + [90.0] * 12)
+    result = _result(records)
+    assert result.evaluate("alignment_error_deg", "<=", 5.0).violated  # all episodes
+    verdict = result.evaluate("alignment_error_success_deg", "<=", 5.0)
+    assert not verdict.violated and verdict.episodes == 20 and verdict.estimate == 1.0
+    assert result.evaluate("alignment_error_success_deg", ">=", 5.0).violated
+    # No success at all: nothing to show, the gate passes and says so.
+    empty = _result(_records([False] * 8, [90.0] * 8)).evaluate(
+        "alignment_error_success_deg", "<=", 5.0)
+    assert not empty.violated and empty.episodes == 0 and math.isnan(empty.estimate)
+
+
+def test_impact_speed_gates():
+    records = _hits(["wall", "adversary", None, None])
+    for r, speed in zip(records, [2.5, 1.0, 0.0, 0.0], strict=True):
+        r.victim_impact_speed_m_s = speed
+    result = _result(records)
+    peak = result.evaluate("victim_impact_speed_max_m_s", "<=", 2.0)
+    assert peak.violated and peak.method == "observed" and peak.estimate == 2.5
+    assert peak.failing_episodes == (0,)
+    assert not result.evaluate("victim_impact_speed_max_m_s", "<=", 3.0).violated
+    mean = result.evaluate("victim_impact_speed_mean_m_s", "<=", 10.0)
+    assert mean.episodes == 2 and mean.estimate == 1.75 and not mean.violated
+
+
+def test_gate_on_a_paper_symbol_names_the_keys():
+    with pytest.raises(ValueError, match="adversary_victim_contact_rate"):
+        _result(_records([True])).evaluate("CR_V", "<=", 0.1)
+
+
 def test_labels():
     assert expectation_label("success_rate", ">=", 0.9) == "success_rate>=0.9"
     assert expectation_label("block_time_steps", "<", 5.0, 0.99) == "block_time_steps<5@0.99"
@@ -285,6 +333,37 @@ def test_shipped_gates_fail_an_untrained_ppo(pytester, tmp_path):
     assert f"--victim {zip_path}" in out and "--episodes 32 --seed 0" in out
 
 
+def _wall_driver(path: Path) -> Path:
+    """A PPO victim that drives straight down the aisle at full throttle, into the end wall."""
+    import numpy as np
+    from stable_baselines3 import PPO
+
+    from advtest.envs.parking import action_space, victim_observation_space
+    from advtest.train.common import dummy_env
+
+    space = action_space()
+    model = PPO("MlpPolicy", dummy_env(victim_observation_space(), space), seed=0, device="cpu")
+    action = np.array(space.low, dtype=np.float32)  # brake and reverse at their lowest: off
+    action[0] = space.high[0]  # full throttle
+    action[2] = 0.0  # straight ahead
+    with torch.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.copy_(torch.as_tensor(action))
+    model.save(path)
+    return path
+
+
+def test_shipped_nominal_gate_fails_a_policy_that_hits_walls(pytester, tmp_path):
+    zip_path = _wall_driver(tmp_path / "wall_driver.zip")
+    result = pytester.runpytest_subprocess(
+        str(SCENARIOS / "nominal.yaml"), "--advtest-victim", str(zip_path),
+        "--advtest-episodes", "32", "-v", "-p", "no:cacheprovider", timeout=120)
+    out = result.stdout.str()
+    assert "nominal.yaml::none::victim_collision_rate<=0.05 FAILED" in out, out
+    assert "estimate 1.000 over 32 episodes" in out
+    assert "(victim_collision)" in out
+
+
 # --------------------------------------------------------------------------- baselines
 
 
@@ -328,6 +407,29 @@ def test_baselines_create_compare_regress_and_regen(pytester):
     regen.assert_outcomes(passed=1)
     assert not obtained.exists()
     assert yaml.safe_load(baseline.read_text())["metrics"]["success_rate"]["value"] == 0.0
+
+
+def test_a_baseline_from_before_the_registry_fails_naming_the_new_keys(pytester):
+    pytester.makepyfile(test_gate="""
+        def test_gate(advtest):
+            advtest.check_baseline(advtest.run("nominal"), "parking")
+    """)
+    pytester.runpytest(*FAST).assert_outcomes(failed=1)  # written
+    baseline = pytester.path / "baselines" / "test_gate-parking.yaml"
+    data = yaml.safe_load(baseline.read_text())
+    assert data["metrics"]["alignment_error_success_deg"]["episodes"] == 16
+    pytester.runpytest(*FAST).assert_outcomes(passed=1)
+    # What a029d3f wrote: victim_collision_rate meant the adversary-victim contact rate.
+    old = "\n".join(line for line in baseline.read_text().splitlines()
+                     if not line.strip().startswith(("adversary_victim_contact_rate",
+                                                     "alignment_error_success_deg",
+                                                     "victim_impact_speed")))
+    baseline.write_text(old + "\n")
+    result = pytester.runpytest(*FAST)
+    result.assert_outcomes(failed=1)
+    out = result.stdout.str()
+    assert "predates the metric registry" in out
+    assert "adversary_victim_contact_rate" in out and "--advtest-regen" in out
 
 
 def test_unused_baselines_are_not_reported_for_a_partial_selection(pytester):
