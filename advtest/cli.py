@@ -205,21 +205,27 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"wrote {path} and {path.with_suffix('.md')}")
         return 0
     if args.command == "train":
+        # Default configs come from the package (advtest.paths): ./configs/ in a checkout, the
+        # wheel's shipped copies elsewhere.
+        from advtest.paths import resolve_config
+
         if args.role == "victim":
             if args.against:
                 from advtest.train.commands import harden_victim_command
 
-                return harden_victim_command(args.init, args.against, args.out,
-                                             config=args.config or Path("configs/hardening.yaml"),
-                                             progress=not args.no_progress)
+                return harden_victim_command(
+                    args.init, args.against, args.out,
+                    config=resolve_config(args.config or "configs/hardening.yaml"),
+                    progress=not args.no_progress)
             from advtest.train.commands import train_victim_command
 
-            return train_victim_command(args.config or Path("configs/victim.yaml"), args.out,
-                                        init=args.init,
+            return train_victim_command(resolve_config(args.config or "configs/victim.yaml"),
+                                        args.out, init=args.init,
                                         progress=not args.no_progress)
         from advtest.train.commands import train_adversary_command
 
-        config = args.config or Path(f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
+        config = resolve_config(
+            args.config or f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
         return train_adversary_command(args.reward, config, args.out, init=args.init,
                                        victim=args.victim, scenario=args.scenario,
                                        progress=not args.no_progress)
@@ -229,9 +235,11 @@ def _dispatch(args: argparse.Namespace) -> int:
         return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
                                max_examples=args.max_examples, seed=args.seed, out=args.out)
     if args.command == "harden":
+        from advtest.paths import resolve_config
         from advtest.train.hardening import harden_rounds_command
 
-        return harden_rounds_command(args.rounds, args.victim, args.out, config=args.config,
+        return harden_rounds_command(args.rounds, args.victim, args.out,
+                                     config=resolve_config(args.config),
                                      progress=not args.no_progress)
     if args.command == "bench":
         from advtest.bench import main as bench_main
@@ -244,10 +252,13 @@ def _print_summary(results: dict, out: Path) -> None:
     for name, condition in results["conditions"].items():
         m = condition["metrics"]
         lo, hi = m["success_rate_ci95"]
+        # Keys of advtest.metric_registry (docs/metrics.md); CR_V is the paper's adversary-victim
+        # contact rate, "victim collisions" every collision of the victim (walls included).
         print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
               f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
-              f"CR_V {m['victim_collision_rate']:.1%}  T_block {m['block_time_steps']:.2f}  "
-              f"({condition['episodes']} episodes)")
+              f"CR_V {m['adversary_victim_contact_rate']:.1%}  "
+              f"victim collisions {m['victim_collision_rate']:.1%}  "
+              f"T_block {m['block_time_steps']:.2f}  ({condition['episodes']} episodes)")
     print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
 
 

@@ -18,7 +18,7 @@ def test_checkout_resolves_the_top_level_folders() -> None:
     assert scenarios_dir() == ROOT / "scenarios"
     assert policies_dir() == ROOT / "policies"
     # The wheel's _shipped links point at the same folders.
-    for kind in ("scenarios", "policies"):
+    for kind in ("scenarios", "policies", "configs"):
         assert (ROOT / "advtest" / "_shipped" / kind).resolve() == (ROOT / kind).resolve()
 
 
@@ -34,6 +34,8 @@ def test_wheel_ships_scenarios_policies_and_templates(tmp_path: Path) -> None:
     for policy in (ROOT / "policies").glob("*.zip"):
         assert f"advtest/_shipped/policies/{policy.name}" in names
     assert "advtest/_shipped/policies/MANIFEST.yaml" in names
+    for config in (ROOT / "configs").glob("*.yaml"):
+        assert f"advtest/_shipped/configs/{config.name}" in names
     assert "advtest/report/templates/report.html.j2" in names
     # Unpacked elsewhere, the package finds its shipped scenarios.
     target = tmp_path / "site"

@@ -41,13 +41,13 @@ PAPER_TABLE2: dict[str, dict[str, float]] = {
     "zero-sum": {
         "collisions_all": 2.1,
         "collisions_env": 1.55,
-        "victim_collision_rate": 0.87,
+        "adversary_victim_contact_rate": 0.87,
         "block_time_steps": 9.43,
     },
     "safe": {
         "collisions_all": 0.84,
         "collisions_env": 0.26,
-        "victim_collision_rate": 0.62,
+        "adversary_victim_contact_rate": 0.62,
         "block_time_steps": 0.71,
     },
 }
@@ -63,11 +63,13 @@ METRIC_LABELS: dict[str, str] = {
     "timeout_rate": "Timeout rate",
     "collisions_all": "C_all",
     "collisions_env": "C_E",
-    "victim_collision_rate": "CR_V",
+    "adversary_victim_contact_rate": "CR_V",
+    "victim_collision_rate": "Victim collision rate",
     "block_time_steps": "T_block (steps)",
     "policy_fault_rate": "Policy fault rate",
 }
-_RATE_KEYS = {"success_rate", "timeout_rate", "victim_collision_rate", "policy_fault_rate"}
+_RATE_KEYS = {"success_rate", "timeout_rate", "victim_collision_rate", "policy_fault_rate",
+              "adversary_victim_contact_rate"}
 _NO_ADVERSARY = {"", "none", "None", "null"}
 
 
@@ -320,7 +322,7 @@ def _table2(views: Sequence[_ConditionView]) -> list[dict[str, Any]]:
         for key, short in (
             ("collisions_all", "c_all"),
             ("collisions_env", "c_e"),
-            ("victim_collision_rate", "cr_v"),
+            ("adversary_victim_contact_rate", "cr_v"),
             ("block_time_steps", "t_block"),
         ):
             row[short], row[f"{short}_ci"] = _metric_text(m, key)
