@@ -77,10 +77,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay only this episode index of the run (with the run's --seed)")
     _add_run_options(p, episodes=100, out="runs/latest")
 
-    p = sub.add_parser("study", help="the paper's experiment on the shipped defaults")
-    _add_run_options(p, episodes=1000, out="reports/study")
+    p = sub.add_parser("study", help="the paper's experiment on the shipped defaults "
+                                     "(into a scratch folder)")
+    _add_run_options(p, episodes=1000, out="runs/study")
     p.add_argument("--notes", type=Path, default=None,
                    help="markdown discussion to include in the report")
+
+    p = sub.add_parser("publish", help="the study into the committed reports/study, with "
+                                       "docs/study_notes.md (needs a clean git tree)")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes per condition (default 1000)")
+    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
+    p.add_argument("--workers", type=_positive, default=None,
+                   help="worker processes (default: the core count)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes or a Ray cluster (default local)")
+    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted publish run")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("report", help="rebuild reports from run or study folders' records")
     p.add_argument("dirs", nargs="+", type=Path)
@@ -141,11 +156,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
+        from advtest.provenance import DirtyTreeError
         from advtest.scenario.errors import ScenarioError
 
         # OSError, not only FileNotFoundError: an unwritable --out (a path under a file, a
         # read-only folder) is invalid input too, not a crash.
-        if isinstance(exc, ScenarioError | PolicyError | RunError | OSError | ValueError):
+        if isinstance(exc, ScenarioError | PolicyError | RunError | OSError | ValueError
+                      | DirtyTreeError):
             # One line per error (a ScenarioError: one line per located problem); wrapped
             # library messages (torch's load_state_dict) may span several.
             one_line = " ".join(str(exc).split())
@@ -174,7 +191,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}")
         return 0
     if args.command == "run":
-        from advtest.harness.study import run_command
+        from advtest.commands.study import run_command
 
         results = run_command(
             args.scenario, victim=args.victim, adversary=args.adversary, episodes=args.episodes,
@@ -185,7 +202,7 @@ def _dispatch(args: argparse.Namespace) -> int:
             _print_summary(results, args.out)
         return 0
     if args.command == "study":
-        from advtest.harness.study import study_command
+        from advtest.commands.study import study_command
 
         study_results = study_command(
             victim=args.victim, episodes=args.episodes, seed=args.seed,
@@ -195,6 +212,18 @@ def _dispatch(args: argparse.Namespace) -> int:
         if study_results is None:
             return 1
         _print_summary(study_results, args.out)
+        return 0
+    if args.command == "publish":
+        from advtest.commands.study import PUBLISHED_STUDY, publish_command
+        from advtest.provenance import REPO_ROOT
+
+        published = publish_command(
+            episodes=args.episodes, seed=args.seed, workers=args.workers or _workers_default(),
+            backend=args.backend, address=args.address, progress=not args.no_progress,
+            resume=args.resume)
+        if published is None:
+            return 1
+        _print_summary(published, REPO_ROOT / PUBLISHED_STUDY)
         return 0
     if args.command == "report":
         from advtest.harness.study import command_line

@@ -344,7 +344,7 @@ def test_cli_records_identical_for_one_and_two_workers(short: Path, tmp_path: Pa
 
 
 def test_yaml_text_is_escaped_in_the_html_report(tmp_path: Path) -> None:
-    from advtest.harness.study import run_command
+    from advtest.commands.study import run_command
 
     hostile = "<script>alert('x')</script> & <img src=x onerror=alert(1)>"
     scenario = _short_scenario(tmp_path, name="escape_me", description=hostile)

@@ -9,7 +9,7 @@ import pytest
 
 from advtest.harness.records import read_records, replay_command
 from advtest.harness.runner import CHUNK, RunError, RunSpec, execute
-from advtest.harness.study import run_command, study_command
+from advtest.commands.study import run_command, study_command
 from advtest.metrics import summarize
 from advtest.paths import shipped_scenario
 
