@@ -1,4 +1,4 @@
-"""Provenance: clean commits for committed results; study into scratch, publish from a clean tree."""
+"""Provenance: clean commits for committed results; scratch studies; publishing from a clean tree."""
 
 from __future__ import annotations
 
