@@ -1,4 +1,4 @@
-"""Provenance: clean commits for committed results; scratch studies; publishing from a clean tree."""
+"""Clean commits for committed results; studies in scratch folders; publish from a clean tree."""
 
 from __future__ import annotations
 

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from advtest.commands.study import run_command, study_command
 from advtest.harness.records import read_records, replay_command
 from advtest.harness.runner import CHUNK, RunError, RunSpec, execute
-from advtest.commands.study import run_command, study_command
 from advtest.metrics import summarize
 from advtest.paths import shipped_scenario
 
