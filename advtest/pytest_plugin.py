@@ -213,8 +213,8 @@ class Verdict:
         estimate: The metric's point estimate.
         lower: Lower end of the one-sided interval (``-inf``/0 when the bound is the upper one).
         upper: Upper end of the one-sided interval (``inf``/1 when the bound is the lower one).
-        method: ``Wilson`` (rates) or ``Student t`` (means).
-        episodes: Episodes in the run.
+        method: ``Wilson`` (rates), ``Student t`` (means) or ``observed`` (a maximum).
+        episodes: Episodes the metric is taken over (all, or a subset: see the registry).
         violated: Whether the data show the expectation violated at ``confidence``.
         failing_episodes: Indices of episodes whose own value breaks the expectation.
     """
