@@ -31,8 +31,17 @@ def _git(args: list[str], root: Path) -> str | None:
 
 
 def head_commit(root: Path | None = None) -> str | None:
-    """The checkout's HEAD commit, or None outside a git checkout (or without git)."""
-    out = _git(["rev-parse", "HEAD"], root or REPO_ROOT)
+    """HEAD of the checkout whose top folder is ``root``, else None.
+
+    None also when ``root`` is only somewhere inside another checkout (an installed package in
+    a virtual environment that sits in some git tree): that tree's commit says nothing about
+    the package.
+    """
+    root = (root or REPO_ROOT).resolve()
+    top = _git(["rev-parse", "--show-toplevel"], root)
+    if top is None or Path(top.strip()).resolve() != root:
+        return None
+    out = _git(["rev-parse", "HEAD"], root)
     if out is None:
         return None
     return out.strip() or None
@@ -97,11 +106,11 @@ def clean_commit(what: str = "recording a commit", root: Path | None = None) -> 
     return head
 
 
-def tracked_files_under(folder: Path, root: Path | None = None) -> list[str]:
-    """Files under ``folder`` that git tracks in the checkout (empty outside it)."""
-    root = root or REPO_ROOT
+def tracked_files_under(folder: Path) -> list[str]:
+    """Files under ``folder`` that git tracks, in whichever checkout holds it (else none)."""
     folder = Path(folder).resolve()
-    if not folder.is_relative_to(root.resolve()):
-        return []
-    out = _git(["ls-files", "--", str(folder)], root)
+    existing = folder
+    while not existing.is_dir() and existing != existing.parent:
+        existing = existing.parent
+    out = _git(["ls-files", "--full-name", "--", str(folder)], existing)
     return [line for line in (out or "").splitlines() if line.strip()]

@@ -52,7 +52,8 @@ def test_commits_of_a_clean_and_a_dirty_tree(repo: Path) -> None:
 def test_outside_a_checkout_the_commit_is_unknown(tmp_path: Path) -> None:
     assert provenance.git_commit(tmp_path) == "unknown"
     assert provenance.clean_commit("x", tmp_path) == "unknown"
-    assert provenance.tracked_files_under(tmp_path, tmp_path) == []
+    assert provenance.tracked_files_under(tmp_path) == []
+    assert provenance.head_commit(tmp_path) is None
 
 
 def test_study_defaults_to_a_scratch_folder() -> None:
@@ -117,3 +118,16 @@ def test_study_records_the_provenance_override(tmp_path: Path) -> None:
         resume=False, address=None, progress=False, extra_provenance={"git_commit": "abc"})
     assert results["provenance"]["git_commit"] == "abc"
     assert "training" in results["conditions"]
+
+
+def test_a_folder_inside_another_checkout_has_no_commit_of_its_own(repo: Path) -> None:
+    inner = repo / "venv" / "site-packages"
+    inner.mkdir(parents=True)
+    assert provenance.head_commit(inner) is None
+    assert provenance.git_commit(inner) == "unknown"
+
+
+def test_tracked_files_are_found_in_the_checkout_that_holds_the_folder(repo: Path) -> None:
+    assert provenance.tracked_files_under(repo / "docs") == ["docs/study_notes.md"]
+    assert provenance.tracked_files_under(repo / "docs" / "new" / "deeper") == []
+    assert provenance.tracked_files_under(repo / "nothing") == []
