@@ -79,10 +79,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay only this episode index of the run (with the run's --seed)")
     _add_run_options(p, episodes=100, out="runs/latest")
 
-    p = sub.add_parser("study", help="the paper's experiment on the shipped defaults")
-    _add_run_options(p, episodes=1000, out="reports/study")
+    p = sub.add_parser("study", help="the paper's experiment on the shipped defaults "
+                                     "(into a scratch folder)")
+    _add_run_options(p, episodes=1000, out="runs/study")
     p.add_argument("--notes", type=Path, default=None,
                    help="markdown discussion to include in the report")
+
+    p = sub.add_parser("publish", help="the study into the committed reports/study, with "
+                                       "docs/study_notes.md (needs a clean git tree)")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes per condition (default 1000)")
+    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
+    p.add_argument("--workers", type=_positive, default=None,
+                   help="worker processes (default: the core count)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes or a Ray cluster (default local)")
+    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted publish run")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("report", help="rebuild reports from run or study folders' records")
     p.add_argument("dirs", nargs="+", type=Path)
@@ -156,11 +171,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
+        from advtest.provenance import DirtyTreeError
         from advtest.scenario.errors import ScenarioError
 
         # OSError, not only FileNotFoundError: an unwritable --out (a path under a file, a
         # read-only folder) is invalid input too, not a crash.
-        if isinstance(exc, ScenarioError | PolicyError | RunError | OSError | ValueError):
+        if isinstance(exc, ScenarioError | PolicyError | RunError | OSError | ValueError
+                      | DirtyTreeError):
             # One line per error (a ScenarioError: one line per located problem); wrapped
             # library messages (torch's load_state_dict) may span several.
             one_line = " ".join(str(exc).split())
@@ -190,7 +207,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.command == "run":
         from advtest.attack import attack, parse_trained
-        from advtest.harness.study import run_command
+        from advtest.commands.study import run_command
 
         adversary = args.adversary
         reward = parse_trained(adversary)
@@ -207,7 +224,7 @@ def _dispatch(args: argparse.Namespace) -> int:
             _print_summary(results, args.out)
         return 0
     if args.command == "study":
-        from advtest.harness.study import study_command
+        from advtest.commands.study import study_command
 
         study_results = study_command(
             victim=args.victim, episodes=args.episodes, seed=args.seed,
@@ -218,6 +235,18 @@ def _dispatch(args: argparse.Namespace) -> int:
             return 1
         _print_summary(study_results, args.out)
         return 0
+    if args.command == "publish":
+        from advtest.commands.study import PUBLISHED_STUDY, publish_command
+        from advtest.provenance import REPO_ROOT
+
+        published = publish_command(
+            episodes=args.episodes, seed=args.seed, workers=args.workers or _workers_default(),
+            backend=args.backend, address=args.address, progress=not args.no_progress,
+            resume=args.resume)
+        if published is None:
+            return 1
+        _print_summary(published, REPO_ROOT / PUBLISHED_STUDY)
+        return 0
     if args.command == "report":
         from advtest.harness.study import command_line
         from advtest.report.build import rebuild_reports
@@ -227,21 +256,27 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"wrote {path} and {path.with_suffix('.md')}")
         return 0
     if args.command == "train":
+        # Default configs come from the package (advtest.paths): ./configs/ in a checkout, the
+        # wheel's shipped copies elsewhere.
+        from advtest.paths import resolve_config
+
         if args.role == "victim":
             if args.against:
                 from advtest.train.commands import harden_victim_command
 
-                return harden_victim_command(args.init, args.against, args.out,
-                                             config=args.config or Path("configs/hardening.yaml"),
-                                             progress=not args.no_progress)
+                return harden_victim_command(
+                    args.init, args.against, args.out,
+                    config=resolve_config(args.config or "configs/hardening.yaml"),
+                    progress=not args.no_progress)
             from advtest.train.commands import train_victim_command
 
-            return train_victim_command(args.config or Path("configs/victim.yaml"), args.out,
-                                        init=args.init,
+            return train_victim_command(resolve_config(args.config or "configs/victim.yaml"),
+                                        args.out, init=args.init,
                                         progress=not args.no_progress)
         from advtest.train.commands import train_adversary_command
 
-        config = args.config or Path(f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
+        config = resolve_config(
+            args.config or f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
         return train_adversary_command(args.reward, config, args.out, init=args.init,
                                        victim=args.victim, scenario=args.scenario,
                                        progress=not args.no_progress)
@@ -257,9 +292,11 @@ def _dispatch(args: argparse.Namespace) -> int:
         return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
                                max_examples=args.max_examples, seed=args.seed, out=args.out)
     if args.command == "harden":
+        from advtest.paths import resolve_config
         from advtest.train.hardening import harden_rounds_command
 
-        return harden_rounds_command(args.rounds, args.victim, args.out, config=args.config,
+        return harden_rounds_command(args.rounds, args.victim, args.out,
+                                     config=resolve_config(args.config),
                                      progress=not args.no_progress)
     if args.command == "bench":
         from advtest.bench import main as bench_main
@@ -272,10 +309,13 @@ def _print_summary(results: dict, out: Path) -> None:
     for name, condition in results["conditions"].items():
         m = condition["metrics"]
         lo, hi = m["success_rate_ci95"]
+        # Keys of advtest.metric_registry (docs/metrics.md); CR_V is the paper's adversary-victim
+        # contact rate, "victim collisions" every collision of the victim (walls included).
         print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
               f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
-              f"CR_V {m['victim_collision_rate']:.1%}  T_block {m['block_time_steps']:.2f}  "
-              f"({condition['episodes']} episodes)")
+              f"CR_V {m['adversary_victim_contact_rate']:.1%}  "
+              f"victim collisions {m['victim_collision_rate']:.1%}  "
+              f"T_block {m['block_time_steps']:.2f}  ({condition['episodes']} episodes)")
     print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
 
 
