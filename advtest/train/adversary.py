@@ -30,26 +30,36 @@ from advtest.train.common import (
 )
 
 
+#: The columns of an adversary's evaluation (curve CSV and manifest), in order.
+EVAL_KEYS = ("victim_success", "adversary_victim_contact_rate", "victim_collision_rate",
+             "collisions_all", "collisions_env", "block_time_steps", "timeout_rate")
+
+
 def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
                   seed: int) -> dict[str, float]:
-    """Victim success and adversary behaviour over fixed seeds."""
+    """Victim success and adversary behaviour over fixed seeds, by the metric registry's
+    definitions (``victim_collision_rate``: any victim collision; CR_V:
+    ``adversary_victim_contact_rate``)."""
     from advtest.envs.scenarios import layout_factory
+    from advtest.harness.runner import RunSpec, record_from_match
+    from advtest.metric_registry import episode_values
 
-    factory, _ = layout_factory(scenario)
+    factory, label = layout_factory(scenario)
+    spec = RunSpec(scenario=str(label), victim="victim", adversary="training",
+                   episodes=episodes, seed=seed)
     jobs = ((i, factory(episode_seed(seed, i))) for i in range(episodes))
-    matches = [f.match for f in play_lockstep(jobs, victim, adversary, batch=32)]
+    records = [record_from_match(f.match, int(f.key), episode_seed(seed, int(f.key)), spec, "")
+               for f in play_lockstep(jobs, victim, adversary, batch=32)]
+    values = episode_values(records)
+    mean = {key: float(np.mean(v)) if v else float("nan") for key, v in values.items()}
     return {
-        "victim_success": float(np.mean([m.termination == "success" for m in matches])),
-        "victim_collision_rate": float(np.mean(
-            [m.tally.adversary_collisions["victim"] > 0 or m.tally.victim_hit == "adversary"
-             for m in matches])),
-        "collisions_all": float(np.mean([sum(m.tally.adversary_collisions.values())
-                                         for m in matches])),
-        "collisions_env": float(np.mean([m.tally.adversary_collisions["environment"]
-                                         + m.tally.adversary_collisions["wall"]
-                                         for m in matches])),
-        "block_time_steps": float(np.mean([m.tally.block_time_steps for m in matches])),
-        "timeout_rate": float(np.mean([m.termination == "timeout" for m in matches])),
+        "victim_success": mean["success_rate"],
+        "adversary_victim_contact_rate": mean["adversary_victim_contact_rate"],
+        "victim_collision_rate": mean["victim_collision_rate"],
+        "collisions_all": mean["collisions_all"],
+        "collisions_env": mean["collisions_env"],
+        "block_time_steps": mean["block_time_steps"],
+        "timeout_rate": mean["timeout_rate"],
     }
 
 
@@ -114,8 +124,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     state = RunState(work / "state.json", steps=0)
     curve_path = work / "curve.csv"
     if not curve_path.exists():
-        curve_path.write_text("env_steps,wall_s,victim_success,victim_collision_rate,"
-                              "collisions_all,collisions_env,block_time_steps,timeout_rate\n")
+        curve_path.write_text(",".join(("env_steps", "wall_s", *EVAL_KEYS)) + "\n")
 
     frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
     if cfg.get("vec_env", "subproc") == "batched":

@@ -21,9 +21,10 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
                          progress: bool = True) -> int:
     """Train (or resume) the victim, save it to ``out`` and write its manifest entry."""
     from advtest.train.curves import DEFAULT_OUT
-    from advtest.train.manifest import write_manifest_entry
+    from advtest.train.manifest import require_clean_for, write_manifest_entry
     from advtest.train.victim import train_victim
 
+    require_clean_for(out, f"training {out}")
     summary = train_victim(config, out, init=init, progress=progress)
     work_curve = _point_curve_at_published(summary, out)
     command = f"advtest train victim --config {config} --out {out}"
@@ -51,8 +52,9 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     from advtest.envs import ADVERSARIAL_ID
     from advtest.train.adversary import train_adversary
     from advtest.train.curves import DEFAULT_OUT
-    from advtest.train.manifest import write_manifest_entry
+    from advtest.train.manifest import require_clean_for, write_manifest_entry
 
+    require_clean_for(out, f"training {out}")
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
     work_curve = _point_curve_at_published(summary, out)
@@ -76,8 +78,9 @@ def harden_victim_command(init: Path | None, against: str, out: Path, *,
     """Fine-tune a victim against a mix of adversaries and the nominal scenario."""
     from advtest.train.curves import DEFAULT_OUT
     from advtest.train.hardening import harden_victim
-    from advtest.train.manifest import write_manifest_entry
+    from advtest.train.manifest import require_clean_for, write_manifest_entry
 
+    require_clean_for(out, f"training {out}")
     init = init or Path("policies/victim.zip")
     summary = harden_victim(init, [k.strip() for k in against.split(",") if k.strip()], out,
                             config=config, progress=progress)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import datetime as _dt
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -13,16 +12,24 @@ from advtest.agents.policies import MANIFEST, sha256_of
 
 
 def git_commit() -> str:
-    """The checkout's HEAD commit (with ``-dirty`` if the tree has changes), or ``unknown``."""
+    """The checkout's HEAD commit (``-dirty`` if tracked files changed), or ``unknown``."""
+    from advtest.provenance import git_commit as _git_commit
+
+    return _git_commit()
+
+
+def require_clean_for(out: Path, what: str) -> None:
+    """Refuse to train a *shipped* policy (one written into the shipped policies folder) from a
+    checkout with uncommitted changes: its manifest must name a commit that reproduces it."""
+    from advtest.paths import policies_dir
+    from advtest.provenance import require_clean_tree
+
     try:
-        root = Path(__file__).resolve().parents[2]
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
-                              text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=root, capture_output=True, text=True, timeout=10).stdout
-        return (head + ("-dirty" if dirty.strip() else "")) if head else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        shipped = Path(out).resolve().parent == policies_dir().resolve()
+    except OSError:
+        shipped = False
+    if shipped:
+        require_clean_tree(what)
 
 
 def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
