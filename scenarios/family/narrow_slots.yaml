@@ -1,0 +1,22 @@
+# Lot family member (issue #13): Tight 2.5-2.7 m slots.
+name: family_narrow_slots
+description: >-
+  Tight 2.5-2.7 m slots.
+lot:
+  slot_width: {uniform: [2.5, 2.7]}
+  slot_depth: 5.5
+  aisle_width: 7.5
+  rows: [{side: north, slots: 10}]
+target:
+  row: north
+  index: {randint: [2, 7]}
+  alignment: {choice: [front, rear]}
+environment_vehicles:
+  count: {randint: [0, 4]}
+  within: 2
+victim:
+  distance: {uniform: [10, 16]}
+  lateral: {uniform: [-1.0, 1.0]}
+  heading: {uniform: [-15, 15]}
+episode: {timeout: 120, control_hz: 10}
+success: {position: 0.5, heading: 10, speed: 0.3}
