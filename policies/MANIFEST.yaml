@@ -1,18 +1,19 @@
 policies:
   victim.zip:
-    sha256: 93838ecd6b3af348047e75cd6d0e711af6b346f54d1f97c3a9f929e327be3046
-    algorithm: PPO
+    sha256: 127fa9abbc0dea0d10407b64fd5a6555e2e61ce3a78276175045acfe60615f70
+    algorithm: imitation (BC + DAgger) then PPO fine-tuning
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 039d838eb959f94245eb779653883502b79bc827-dirty
-    created: '2026-12-13T20:50:53+00:00'
+    commit: 57d2d3120d0b7a036697bfe1e8f585943efd3390
+    env_version: 1
+    created: '2026-12-16T03:14:06+00:00'
     role: victim
-    env_id: advtest/Parking-v0
+    env_id: advtest/Parking-v1
     config: configs/victim.yaml
     command: advtest train victim --config configs/victim.yaml --out policies/victim.zip
-    env_steps: 603909
-    wall_time_s: 546.2
+    env_steps: 465213
+    wall_time_s: 939.1
     curve: reports/training/victim_curve.csv
     eval_nominal_1000:
       episodes: 1000
@@ -20,7 +21,7 @@ policies:
       by_alignment:
         front: 0.994475138121547
         rear: 1.0
-      alignment_error_deg: 1.7463284414754825
+      alignment_error_deg: 1.1053190176246612
       reverse_changes: 0.457
       terminations:
         success: 997
@@ -28,6 +29,14 @@ policies:
     net_arch:
     - 256
     - 256
+    method:
+      imitation: behaviour cloning on 600 noisy demonstrations of the scripted parker,
+        then 2 DAgger rounds of 300 episodes
+      ppo_fine_tuning_steps_run: 200000
+      ppo_steps_in_kept_weights: 200000
+      kept_checkpoint: 'ppo after 200000 PPO steps (the evaluation with the highest
+        success; rule: best of the periodic evaluations, fixed in configs/victim.yaml''s
+        pipeline)'
   adversary_zero_sum_stage1.zip:
     sha256: e8b9893103ce121df2bc93dcb3370bb69bf69fdefb474285a720d22a97da7165
     algorithm: PPO

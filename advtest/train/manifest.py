@@ -11,11 +11,19 @@ import yaml
 from advtest.agents.policies import MANIFEST, sha256_of
 
 
-def git_commit() -> str:
-    """The checkout's HEAD commit (``-dirty`` if tracked files changed), or ``unknown``."""
-    from advtest.provenance import git_commit as _git_commit
+#: What a training run itself writes into a checkout: not a change to the code that made it.
+TRAINING_OUTPUTS = ("policies/", "reports/training/")
 
-    return _git_commit()
+
+def git_commit() -> str:
+    """HEAD, with ``-dirty`` if tracked files other than training outputs changed."""
+    from advtest.provenance import changed_files, head_commit
+
+    head = head_commit()
+    if head is None:
+        return "unknown"
+    changed = [f for f in changed_files() if not f.startswith(TRAINING_OUTPUTS)]
+    return head + ("-dirty" if changed else "")
 
 
 def require_clean_for(out: Path, what: str) -> None:
