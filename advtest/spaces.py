@@ -8,14 +8,19 @@ Action (both roles, env version 1): four components, each in [-1, 1]:
 ==========  =======================================================================
 component   meaning
 ==========  =======================================================================
-0 throttle  ``(a0 + 1) / 2`` of ``max_accel`` in the gear's direction
-1 brake     ``(a1 + 1) / 2`` of ``max_brake``
+0 throttle  ``max(a0, 0)`` of ``max_accel`` in the gear's direction
+1 brake     ``max(a1, 0)`` of ``max_brake``
 2 steer     fraction of ``max_steer``, + = left (counter-clockwise)
 3 gear      reverse when ``a3 > 0``, forward otherwise
 ==========  =======================================================================
 
 Out-of-range values are clipped into the box by the envs; a non-finite action raises
 ``ValueError`` in the envs and ends the episode as ``policy_fault`` in the harness.
+
+Why the dead zones: the zero action is then "coast" (no throttle, no brake, wheels straight,
+forward gear), as a fresh Gaussian policy's mean is, so exploration moves the car. With an
+affine map (``(a + 1) / 2``) the zero action brakes harder than it throttles and an untrained
+adversary stays in its slot.
 """
 
 from __future__ import annotations
@@ -58,13 +63,13 @@ def to_controls(action: Sequence[float] | np.ndarray | None) -> tuple[float, flo
     if action is None or len(action) == 0:
         return 0.0, 1.0, 0.0, 0.0
     a0, a1, a2, a3 = (min(max(float(v), -1.0), 1.0) for v in action[:4])
-    return (a0 + 1.0) * 0.5, (a1 + 1.0) * 0.5, a2, 1.0 if a3 > 0.0 else 0.0
+    return max(a0, 0.0), max(a1, 0.0), a2, 1.0 if a3 > 0.0 else 0.0
 
 
 def from_controls(throttle: float, brake: float, steer: float, reverse: bool | float) -> np.ndarray:
     """The normalised action for physical controls (inverse of ``to_controls``)."""
     return np.array(
-        [2.0 * min(max(throttle, 0.0), 1.0) - 1.0, 2.0 * min(max(brake, 0.0), 1.0) - 1.0,
+        [min(max(throttle, 0.0), 1.0), min(max(brake, 0.0), 1.0),
          min(max(steer, -1.0), 1.0), 1.0 if float(reverse) > 0.5 else -1.0],
         dtype=np.float32,
     )

@@ -1,7 +1,6 @@
 policies:
   victim.zip:
     sha256: 127fa9abbc0dea0d10407b64fd5a6555e2e61ce3a78276175045acfe60615f70
-    algorithm: imitation (BC + DAgger) then PPO fine-tuning
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
@@ -37,6 +36,8 @@ policies:
       kept_checkpoint: 'ppo after 200000 PPO steps (the evaluation with the highest
         success; rule: best of the periodic evaluations, fixed in configs/victim.yaml''s
         pipeline)'
+    training: imitation (BC + DAgger) then PPO fine-tuning
+    algorithm: PPO
   adversary_zero_sum_stage1.zip:
     sha256: e8b9893103ce121df2bc93dcb3370bb69bf69fdefb474285a720d22a97da7165
     algorithm: PPO

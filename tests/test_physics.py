@@ -235,3 +235,18 @@ def test_pettingzoo_parallel_env_passes_the_api_test(scenario):
     assert env.possible_agents[0] == "victim"
     assert len(env.possible_agents) == 1 + len(load_scenario(
         ROOT / "scenarios" / f"{scenario}.yaml").adversaries)
+
+
+def test_the_zero_action_coasts_so_an_untrained_policy_explores():
+    from advtest.spaces import to_controls
+
+    assert to_controls([0.0, 0.0, 0.0, 0.0]) == (0.0, 0.0, 0.0, 0.0)
+    assert to_controls([1.0, -1.0, -1.0, 1.0]) == (1.0, 0.0, -1.0, 1.0)
+    assert to_controls([-1.0, 1.0, 0.5, -0.1]) == (0.0, 1.0, 0.5, 0.0)
+    world = World(empty_lot(Pose(0.0, 0.0, 0.0)))
+    world.victim.state.speed_m_s = 1.0
+    world._cars[0].body.velocity = (1.0, 0.0)
+    world._cars[0].control.velocity = (1.0, 0.0)
+    world.step(to_controls([0.0, 0.0, 0.0, 0.0]), ())
+    # Rolling resistance only: 0.3 m/s^2.
+    assert world.victim.state.speed_m_s == pytest.approx(1.0 - 0.3 * world.dt_s)

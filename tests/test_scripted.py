@@ -78,13 +78,16 @@ def test_random_agent_actions_in_box_and_batch_shaped():
     assert batched.shape == (500, 4, 4)
     for actions in (single, batched.reshape(-1, 4)):
         assert np.all((actions >= ACTION_LOW) & (actions <= ACTION_HIGH))
-        # It explores the whole box, both gears included.
-        assert np.all(actions.min(axis=0) < ACTION_LOW + 0.1)
-        assert np.all(actions.max(axis=0) > ACTION_HIGH - 0.1)
+        # Every control's whole physical range, both gears included (throttle and brake in
+        # [0, 1], i.e. the positive half of their components).
+        assert actions[:, 0].min() < 0.05 and actions[:, 0].max() > 0.95
+        assert actions[:, 1].max() > 0.95
+        assert actions[:, 2].min() < -0.9 and actions[:, 2].max() > 0.9
+        assert set(np.sign(actions[:, 3]).tolist()) == {-1.0, 1.0}
     # Held actions: a new one every 5-20 steps (0.5-2 s at 10 Hz), the brake released in most.
     changes = np.flatnonzero(np.any(np.diff(single, axis=0) != 0, axis=1))
     assert 2000 / 20 <= len(changes) + 1 <= 2000 / 5
-    assert np.mean(single[:, 1] == -1.0) > 0.6
+    assert np.mean(single[:, 1] == 0.0) > 0.6
 
 
 def test_scripted_parker_yields_to_a_car_dead_ahead():

@@ -118,6 +118,6 @@ class CautiousTeacher(ParkerTeacher):
         frame = observation[-VICTIM_FRAME:]
         distance = math.hypot(frame[0], frame[1]) * POSITION_SCALE_M
         if distance > self.band and abs(match.world.victim.state.speed_m_s) > self.creep:
-            action[0] = -1.0  # no throttle
-            action[1] = max(float(action[1]), 2.0 * 0.3 - 1.0)  # at least 30% brake
+            action[0] = 0.0  # no throttle
+            action[1] = max(float(action[1]), 0.3)  # at least 30% brake
         return action

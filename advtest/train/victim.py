@@ -420,8 +420,9 @@ def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None) -
     ppo_steps = int(getattr(model, "num_timesteps", 0))
     kept = best_phase or ("imitation (before any PPO update)" if ppo_steps == 0 else "ppo")
     return {
-        "algorithm": "imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
-                     "imitation (BC + DAgger); PPO fine-tuning did not improve it",
+        # ``algorithm`` stays the SB3 class of the zip (PPO); this says how it was trained.
+        "training": "imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
+                    "imitation (BC + DAgger); PPO fine-tuning did not improve it",
         "method": {
             "imitation": f"behaviour cloning on {bc['demo_episodes']} noisy demonstrations of "
                          f"the scripted parker, then {bc['dagger_rounds']} DAgger rounds of "
