@@ -29,6 +29,7 @@ OPTIONAL_FIELDS: tuple[str, ...] = (
     "adversary_displacement_m",
     "invariant_detail",
     "env_version",
+    "block_time_by_rule",
 )
 
 
@@ -79,6 +80,9 @@ class EpisodeRecord:
             start [m] (whether it left its slot). Optional.
         invariant_detail: The first invariant failure, or None.
         env_version: Version of the dynamics the episode was played with. Optional.
+        block_time_by_rule: Blocking steps under every Ar_tgt definition (``area/rule``:
+            ``slot_and_aisle`` or ``slot``, ``centre`` or ``footprint``), for the sensitivity
+            table; ``block_time_steps`` is the scenario's own definition. Optional.
     """
 
     episode: int
@@ -116,6 +120,7 @@ class EpisodeRecord:
     adversary_displacement_m: list[float] | None = None
     invariant_detail: str | None = None
     env_version: int | None = None
+    block_time_by_rule: dict[str, int] | None = None
 
     def to_json(self) -> str:
         """One JSON line (no trailing newline), keys in a stable order.

@@ -140,14 +140,36 @@ class Tally:
     invariant_detail: str | None = None
     #: Per adversary, the largest distance of its centre from its start [m].
     adversary_displacement_m: list[float] = field(default_factory=list)
+    #: Blocking steps under every Ar_tgt definition (``area/rule``), when tracked.
+    block_time_by_rule: dict[str, int] | None = None
+
+
+#: The Ar_tgt definitions of the sensitivity table: (area, rule).
+BLOCK_VARIANTS: tuple[tuple[str, str], ...] = (
+    ("slot_and_aisle", "centre"), ("slot_and_aisle", "footprint"),
+    ("slot", "centre"), ("slot", "footprint"),
+)
 
 
 class Match:
-    """One episode of a layout: victim, adversaries, world, observations and R_V."""
+    """One episode of a layout: victim, adversaries, world, observations and R_V.
 
-    def __init__(self, layout: Layout) -> None:
+    Args:
+        layout: The scene.
+        block_variants: Also count blocking steps under every definition of
+            ``BLOCK_VARIANTS`` (for reports' sensitivity tables; costs a little per step).
+    """
+
+    def __init__(self, layout: Layout, block_variants: bool = False) -> None:
         self.layout = layout
         self.world = World(layout)
+        self._variant_boxes: list[tuple[str, Any, str]] = []
+        if block_variants and layout.adversaries:
+            from advtest.scenario.sampling import block_area
+
+            for area, rule in BLOCK_VARIANTS:
+                box = block_area(layout.target_slot, layout.lot.aisle_width_m, area)
+                self._variant_boxes.append((f"{area}/{rule}", box, rule))
         self.steps = 0
         self.max_steps = layout.episode.max_steps
         target = layout.target_pose
@@ -163,6 +185,8 @@ class Match:
         self.tally = Tally(adversary_paths=[[] for _ in self.world.adversaries],
                            adversary_displacement_m=[0.0 for _ in self.world.adversaries])
         self._adversary_starts = [a.centre_xy() for a in self.world.adversaries]
+        if self._variant_boxes:
+            self.tally.block_time_by_rule = {name: 0 for name, _, _ in self._variant_boxes}
         self.done = False
         self.termination: str | None = None
         self._phi = self._potential()
@@ -286,6 +310,12 @@ class Match:
         blocking = any(self.world.in_block_area(a) for a in self.world.adversaries)
         if blocking:
             self.tally.block_time_steps += 1
+        if self._variant_boxes:
+            by_rule = self.tally.block_time_by_rule
+            assert by_rule is not None
+            for name, box, rule in self._variant_boxes:
+                if any(self.world.in_box(a, box, rule) for a in self.world.adversaries):
+                    by_rule[name] += 1
 
         phi = self._potential()
         reward = phi - self._phi + TIME_REWARD

@@ -44,6 +44,7 @@ def play_lockstep(
     *,
     batch: int = 16,
     on_reset: Callable[[Any, Layout], None] | None = None,
+    block_variants: bool = False,
 ) -> Iterator[Finished]:
     """Play ``(key, layout)`` jobs, up to ``batch`` at once, yielding each as it ends.
 
@@ -61,7 +62,7 @@ def play_lockstep(
                 return
             if on_reset is not None:
                 on_reset(key, layout)
-            active.append((key, Match(layout)))
+            active.append((key, Match(layout, block_variants=block_variants)))
 
     refill()
     while active:

@@ -155,6 +155,7 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
         adversary = adversary.drivers(rngs)
     records = {}
     for finished in play_lockstep(jobs, policies.victim, adversary, batch=CHUNK,
+                                  block_variants=True,
                                   on_reset=lambda key, layout: rngs.__setitem__(
                                       key, np.random.default_rng(seeds[key] ^ 0x5EED))):
         records[finished.key] = record_from_match(finished.match, finished.key, seeds[finished.key],
@@ -201,6 +202,7 @@ def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,
         invariant_violations=tally.invariant_violations,
         invariant_detail=tally.invariant_detail,
         env_version=ENV_VERSION,
+        block_time_by_rule=tally.block_time_by_rule,
         layout=match.layout.to_dict(),
     )
 

@@ -236,15 +236,20 @@ def _check_victim(spec, add, target_rows, row_slots_lo, row_slots_hi) -> None:  
             f"the victim's start footprint can reach {reach:.3f} m from the aisle centre line, "
             f"beyond the aisle's half width {aisle_lo / 2:g} m (it would overlap the slots)",
         )
-    # x = (index + 0.5) * slot_width - distance: multilinear, so check the corners.
+    # x = (index + 0.5) * slot_width -/+ distance: multilinear, so check the corners.
     distance = bounds(victim.distance)
+    sign = 1.0 if victim.side == "east" else -1.0
+    if distance[0] <= 0.0:
+        add("victim.distance",
+            f"must be positive (it can be {distance[0]:g}); to start east of the target and "
+            f"drive west, write victim.side: east with a positive distance")
     width = bounds(lot.slot_width)
     margin = bounds(lot.end_margin)
     index = bounds(spec.target.index)
     west = east = math.inf
     for side in target_rows:
         for i, w, d, m in itertools.product(index, width, distance, margin):
-            x = (i + 0.5) * w - d
+            x = (i + 0.5) * w + sign * d
             west = min(west, x - half_along + m)
             for n in (row_slots_lo[side], row_slots_hi[side]):
                 east = min(east, n * w + m - (x + half_along))

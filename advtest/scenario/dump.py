@@ -48,10 +48,17 @@ def _draws_from_layout(spec: ScenarioSpec, layout: Layout) -> Draws:
         alignment=layout.alignment,
         adversaries=tuple((a.slot.index - target.index, a.facing) for a in layout.adversaries),
         environment=tuple(environment),
-        victim_distance=target.x_m - layout.victim_start.x_m,
+        victim_distance=(layout.victim_start.x_m - target.x_m if spec.victim.side == "east"
+                         else target.x_m - layout.victim_start.x_m),
         victim_lateral=layout.victim_start.y_m,
-        victim_heading_deg=math.degrees(layout.victim_start.heading_rad),
+        victim_heading_deg=math.degrees(
+            _wrap(layout.victim_start.heading_rad - math.pi) if spec.victim.side == "east"
+            else layout.victim_start.heading_rad),
     )
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def fix_layout_spec(spec: ScenarioSpec, layout: Layout) -> ScenarioSpec:
@@ -91,6 +98,7 @@ def fix_layout_spec(spec: ScenarioSpec, layout: Layout) -> ScenarioSpec:
         "slots": [{"offset": offset, "facing": facing} for offset, facing in draws.environment],
     }
     data["victim"] = {
+        "side": spec.victim.side,
         "distance": draws.victim_distance,
         "lateral": draws.victim_lateral,
         "heading": draws.victim_heading_deg,

@@ -167,6 +167,9 @@ class Layout:
     adversary_params: VehicleParams = field(default_factory=VehicleParams)
     episode: EpisodeSettings = field(default_factory=EpisodeSettings)
     success: SuccessTolerances = field(default_factory=SuccessTolerances)
+    #: How ``block_area`` is tested: ``centre`` (the adversary's centre inside) or
+    #: ``footprint`` (any overlap).
+    block_rule: str = "centre"
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (tuples become lists); ``from_dict`` inverts it exactly."""
@@ -205,4 +208,5 @@ class Layout:
             adversary_params=VehicleParams(**data["adversary_params"]),
             episode=EpisodeSettings(**data["episode"]),
             success=SuccessTolerances(**data["success"]),
+            block_rule=str(data.get("block_rule", "footprint")),  # older records: footprint
         )

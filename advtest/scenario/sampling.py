@@ -97,14 +97,14 @@ def build_lot(
     return Lot(slot_width, slot_depth, aisle_width, tuple(slots), walls, (xmin, ymin, xmax, ymax))
 
 
-def block_area(slot: Slot, aisle_width: float) -> Box:
-    """Ar_tgt: the target slot's width, from its back edge across the whole aisle."""
+def block_area(slot: Slot, aisle_width: float, area: str = "slot_and_aisle") -> Box:
+    """Ar_tgt: the target slot's width, from its back edge to its front (``slot``) or across
+    the whole aisle (``slot_and_aisle``)."""
     sign = 1.0 if slot.heading_rad > 0 else -1.0
     back = sign * (aisle_width / 2 + slot.depth_m)
-    front = -sign * aisle_width / 2
-    return Box(
-        slot.x_m, (back + front) / 2, slot.depth_m + aisle_width, slot.width_m, slot.heading_rad
-    )
+    front = sign * aisle_width / 2 if area == "slot" else -sign * aisle_width / 2
+    depth = slot.depth_m if area == "slot" else slot.depth_m + aisle_width
+    return Box(slot.x_m, (back + front) / 2, depth, slot.width_m, slot.heading_rad)
 
 
 def parked_pose(slot: Slot, facing: str) -> Pose:
@@ -209,10 +209,11 @@ def _build(spec: ScenarioSpec, seed: int, d: Draws) -> Layout:
         parked_pose(lot.slot(d.target_row, d.target_index + offset), facing)
         for offset, facing in d.environment
     )
+    east = spec.victim.side == "east"
     victim_start = Pose(
-        target_slot.x_m - d.victim_distance,
+        target_slot.x_m + (d.victim_distance if east else -d.victim_distance),
         d.victim_lateral,
-        normalize_angle(math.radians(d.victim_heading_deg)),
+        normalize_angle(math.radians(d.victim_heading_deg) + (math.pi if east else 0.0)),
     )
     return Layout(
         scenario=spec.name,
@@ -221,7 +222,8 @@ def _build(spec: ScenarioSpec, seed: int, d: Draws) -> Layout:
         target_slot=target_slot,
         alignment=d.alignment,  # type: ignore[arg-type]
         target_pose=Pose(target_slot.x_m, target_slot.y_m, target_heading),
-        block_area=block_area(target_slot, d.aisle_width),
+        block_area=block_area(target_slot, d.aisle_width, spec.blocking.area),
+        block_rule=spec.blocking.rule,
         parked=parked,
         adversaries=tuple(adversaries),
         victim_start=victim_start,

@@ -169,11 +169,18 @@ class AdversarySpec(_Model):
 
 
 class VictimSpec(_Model):
-    """Where the victim (V) starts: in the aisle, west of the target."""
+    """Where the victim (V) starts: in the aisle, west (default) or east of the target."""
 
+    side: Literal["west", "east"] = Field(
+        default="west",
+        description="Which end of the aisle the victim comes from: west (it starts at smaller x "
+                    "and drives east) or east (larger x, driving west; its heading is measured "
+                    "from -x then).",
+    )
     distance: FloatParam = Field(
         default=Uniform(uniform=(10.0, 16.0)),
-        description="Metres along the aisle from the target slot centre back to -x.",
+        description="Metres along the aisle from the target slot centre to the start, towards "
+                    "`side` (positive).",
     )
     lateral: FloatParam = Field(
         default=Uniform(uniform=(-1.0, 1.0)),
@@ -181,7 +188,8 @@ class VictimSpec(_Model):
     )
     heading: FloatParam = Field(
         default=Uniform(uniform=(-10.0, 10.0)),
-        description="Degrees counter-clockwise from +x.",
+        description="Degrees counter-clockwise from the driving direction (+x from the west, "
+                    "-x from the east).",
     )
 
 
@@ -199,6 +207,28 @@ class EpisodeSpec(_Model):
     def to_settings(self) -> EpisodeSettings:
         """The layout's episode settings."""
         return EpisodeSettings(self.timeout, self.control_hz, self.physics_substeps)
+
+
+class BlockingSpec(_Model):
+    """Ar_tgt, the area an adversary must keep out of under R_s (paper eq. 6), and the rule.
+
+    The paper defines Ar_tgt as "a predefined area, dynamically changing a position based on
+    the location of the current target parking slot" (its Fig. 2), added "to prevent A from
+    physically obstructing the victim's target parking slot", and penalises steps in which "A is
+    in Ar_tgt". The default reads that literally: the target slot plus the aisle strip in front
+    of it (what the victim must cross to enter) and the adversary's centre inside it.
+    """
+
+    area: Literal["slot", "slot_and_aisle"] = Field(
+        default="slot_and_aisle",
+        description="slot: the target slot only; slot_and_aisle: the slot and the aisle strip "
+                    "of the slot's width in front of it, across the whole aisle.",
+    )
+    rule: Literal["centre", "footprint"] = Field(
+        default="centre",
+        description="centre: the adversary's centre lies inside the area; footprint: any part "
+                    "of its footprint overlaps it.",
+    )
 
 
 class SuccessSpec(_Model):
@@ -288,6 +318,8 @@ class ScenarioSpec(_Model):
     victim: VictimSpec = Field(default=VictimSpec(), description="The victim's start.")
     episode: EpisodeSpec = Field(default=EpisodeSpec(), description="Episode timing.")
     success: SuccessSpec = Field(default=SuccessSpec(), description="Parking tolerances.")
+    blocking: BlockingSpec = Field(default=BlockingSpec(),
+                                   description="Ar_tgt and when an adversary is blocking it.")
     vehicle: VehicleSpec = Field(default=VehicleSpec(), description="Victim (and default) vehicle.")
     adversary_vehicle: VehicleSpec | None = Field(
         default=None, description="Adversary vehicle; omitted: same as vehicle."

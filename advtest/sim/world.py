@@ -455,10 +455,16 @@ class World:
             cache = self._axes_cache = (axes, axis_dot_centre, half, base)
         return cache
 
-    def in_block_area(self, vehicle: Vehicle) -> bool:
-        """Whether any part of ``vehicle``'s footprint lies inside Ar_tgt (the blocking area)."""
+    def in_block_area(self, vehicle: Vehicle, rule: str | None = None) -> bool:
+        """Whether ``vehicle`` is in Ar_tgt (the blocking area) by the layout's rule (or
+        ``rule``): ``centre`` inside the area, or any part of its ``footprint`` overlapping it."""
+        return self.in_box(vehicle, self.layout.block_area, rule or self.layout.block_rule)
+
+    def in_box(self, vehicle: Vehicle, b: Box, rule: str) -> bool:
+        """Whether ``vehicle`` is in box ``b`` by ``rule`` (``centre`` or ``footprint``)."""
         x, y = vehicle.centre_xy()
-        b = self.layout.block_area
+        if rule == "centre":
+            return b.contains(x, y)
         return _rects_overlap(
             (x, y, vehicle.state.heading_rad, vehicle.params.length_m, vehicle.params.width_m),
             (b.x_m, b.y_m, b.heading_rad, b.length_m, b.width_m),

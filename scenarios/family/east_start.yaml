@@ -1,7 +1,7 @@
-# Lot family member (issue #13): The victim starts east of the target (negative distance) and drives west.
+# Lot family member (issue #13): The victim starts east of the target (victim.side east) and drives west.
 name: family_east_start
 description: >-
-  The victim starts east of the target (negative distance) and drives west.
+  The victim starts east of the target (victim.side east) and drives west.
 lot:
   slot_width: 3.0
   slot_depth: 5.5
@@ -15,7 +15,8 @@ environment_vehicles:
   count: {randint: [0, 4]}
   within: 2
 victim:
-  distance: {uniform: [-16, -10]}
+  side: east             # starts east of the target, driving west
+  distance: {uniform: [10, 16]}
   lateral: {uniform: [-1.0, 1.0]}
   heading: {uniform: [-15, 15]}
 episode: {timeout: 120, control_hz: 10}
