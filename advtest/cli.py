@@ -8,6 +8,7 @@ so ``advtest validate`` stays fast.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -35,8 +36,8 @@ def _workers_default() -> int:
 
 def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> None:
     p.add_argument("--victim", default="victim",
-                   help="victim: shipped kind (victim, hardened), scripted, or a .zip "
-                        "(default: policies/victim.zip)")
+                   help="victim: shipped kind (victim, hardened), scripted, a .zip, an .onnx, "
+                        "or package.module:factory (default: policies/victim.zip)")
     p.add_argument("--episodes", type=_positive, default=episodes,
                    help=f"episodes per condition (default {episodes})")
     p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
@@ -49,6 +50,14 @@ def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> 
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_trust_option(p)
+
+
+def _add_trust_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--trust-policy", action="store_true",
+                   help="allow stable-baselines3 to unpickle policy zips given by path that "
+                        "cannot be loaded from their weights alone (runs code from the file; "
+                        "same as ADVTEST_TRUST_POLICIES=1)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -113,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
     p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
     p.add_argument("--max-examples", type=_positive, default=50)
+    _add_trust_option(p)
     p.add_argument("--seed", type=_non_negative, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/falsify"))
 
@@ -123,6 +133,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", type=Path, default=Path("configs/hardening_rounds.yaml"),
                    help="victim fine-tuning and fresh-adversary settings of every round")
     p.add_argument("--no-progress", action="store_true")
+
+    p = sub.add_parser("spec", help="print the policy contract of a role (observation, action)")
+    p.add_argument("role", choices=("victim", "adversary"))
+    p.add_argument("--json", action="store_true", help="as JSON")
+
+    p = sub.add_parser("export", help="export an SB3 policy zip to ONNX")
+    p.add_argument("--onnx", required=True, metavar="ZIP",
+                   help="policy: a .zip or a shipped kind (victim, hardened, zero-sum, safe)")
+    p.add_argument("--out", type=Path, required=True, help="output .onnx file")
+    _add_trust_option(p)
 
     p = sub.add_parser("bench", help="benchmarks against highway-env parking-v0")
     p.add_argument("--quick", action="store_true")
@@ -156,6 +176,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    if getattr(args, "trust_policy", False):
+        from advtest.agents.policies import TRUST_ENV
+
+        os.environ[TRUST_ENV] = "1"  # read by every loader, worker processes included
+    if args.command == "spec":
+        from advtest.spec_contract import spec_command
+
+        return spec_command(args.role, as_json=args.json)
+    if args.command == "export":
+        from advtest.agents.onnx_policy import export_command
+
+        return export_command(args.onnx, args.out)
     if args.command == "validate":
         from advtest.scenario.commands import validate_command
 

@@ -101,7 +101,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     """Register the ``--advtest-*`` options."""
     group = parser.getgroup("advtest", "advtest: statistical regression gates for parking policies")
     group.addoption("--advtest-victim", default=None, metavar="PATH",
-                    help="victim policy: a .zip path or a kind (victim, scripted, random) "
+                    help="victim policy: a .zip or .onnx path, package.module:factory, or a "
+                         "kind (victim, scripted, random) "
                          f"(default: {DEFAULT_VICTIM}, the shipped policies/victim.zip)")
     group.addoption("--advtest-episodes", type=int, default=None, metavar="N",
                     help=f"episodes per advtest run (default: {DEFAULT_EPISODES})")
@@ -414,7 +415,7 @@ class AdvtestSession:
 
     def _resolve_victim(self, victim: str | os.PathLike[str]) -> str:
         text = os.fspath(victim)
-        if text.endswith(".zip"):
+        if text.endswith((".zip", ".onnx")):
             path = Path(text)
             if not path.is_absolute():
                 path = self._base() / path
@@ -488,7 +489,7 @@ def _command(spec: Any) -> str:
 
 
 def _file_sha(label: str) -> str | None:
-    if label.endswith(".zip") and Path(label).is_file():
+    if label.endswith((".zip", ".onnx")) and Path(label).is_file():
         from advtest.agents.policies import sha256_of
 
         return sha256_of(Path(label))
