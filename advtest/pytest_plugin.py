@@ -792,7 +792,10 @@ class ExpectationItem(pytest.Item):
     def runtest(self) -> None:
         """Run the scenario with the session's victim, episodes and seed; gate on the data."""
         session: AdvtestSession = self.config.stash[_RUNNER_KEY]
-        result = session.run(self.path, adversary=self.kind)
+        adversary = self.kind
+        if adversary.endswith((".zip", ".onnx")) and not Path(adversary).is_absolute():
+            adversary = str(self.path.parent / adversary)  # relative to the scenario file
+        result = session.run(self.path, adversary=adversary)
         e = self.expectation
         result.expect(e.metric, e.op, e.value, e.confidence)
 

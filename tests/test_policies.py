@@ -1,5 +1,6 @@
 """Bad policy input: corrupt, truncated and foreign zips, policies of other spaces or roles,
-and shipped policies whose bytes no longer match MANIFEST.yaml.
+shipped policies whose bytes no longer match MANIFEST.yaml (under any spelling, symlinks
+included), zips that would need unpickling, and policies trained for another env version.
 
 Each is refused with a ``PolicyError`` whose message names the file and the problem, and
 ``advtest run ... --victim BAD`` exits 1 with that one line before any episode runs.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import os
 import pickle
 import shutil
 import subprocess
@@ -86,38 +88,55 @@ BAD = {
     "text": "not a zip file",
     "empty": "not a zip file",
     "foreign": "no policy.pth",
-    "bad_data": "cannot be loaded by stable-baselines3",
-    "adversary_shaped": "expects observations of shape (55,)",
-    "other_obs": "expects observations of shape (7,)",
-    "other_action": "acts with shape (2,)",
+    "bad_data": "data entry is not stable-baselines3 JSON metadata",
+    "adversary_shaped": "an adversary policy given as the victim: it observes (55,) (acts (4,)), "
+                        "the victim observes (120,) and acts (4,)",
+    "other_obs": "a policy for another env given as the victim: it observes (7,)",
+    "other_action": "acts with shape (2,), the victim needs (4,)",
 }
 
 
 @pytest.mark.parametrize("kind", sorted(BAD))
 def test_bad_victim_zip_is_a_clear_policy_error(zips: dict[str, Path], kind: str) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        with pytest.raises(PolicyError) as info:
-            load_policy(str(zips[kind]), victim_observation_space(), action_space())
+    with pytest.raises(PolicyError) as info:
+        load_policy(str(zips[kind]), victim_observation_space(), action_space())
     message = str(info.value)
     assert BAD[kind] in message, message
     assert str(zips[kind]) in message and "\n" not in message
 
 
 def test_victim_policy_passed_as_adversary_is_refused(zips: dict[str, Path]) -> None:
+    with pytest.raises(PolicyError, match=r"a victim policy given as the adversary: it observes "
+                                          r"\(120,\) \(acts \(4,\)\), the adversary observes "
+                                          r"\(55,\)"):
+        load_policy(str(zips["good"]), adversary_observation_space(), action_space())
+
+
+def test_good_user_zip_loads_weights_only_and_acts_like_sb3(zips: dict[str, Path]) -> None:
+    from stable_baselines3 import PPO
+
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        with pytest.raises(PolicyError, match=r"shape \(120,\), this env gives \(55,\)"):
-            load_policy(str(zips["good"]), adversary_observation_space(), action_space())
-
-
-def test_good_user_zip_loads_with_a_warning(zips: dict[str, Path]) -> None:
-    with pytest.warns(UserWarning, match="only zips you trust"):
+        warnings.simplefilter("error")  # no "unpickles code" warning: nothing is unpickled
         loaded = load_policy(str(zips["good"]), victim_observation_space(), action_space())
-    obs = np.zeros((3, *victim_observation_space().shape), dtype=np.float32)
+    assert isinstance(loaded.predictor, policies.MlpActor)
+    obs = np.random.default_rng(0).uniform(-2, 2, (9, 120)).astype(np.float32)
     actions, _ = loaded.predictor.predict(obs, deterministic=True)
-    assert np.asarray(actions).shape == (3, 4)
+    reference, _ = PPO.load(str(zips["good"]), device="cpu").predict(obs, deterministic=True)
+    assert actions.shape == (9, 4)
+    np.testing.assert_allclose(actions, reference, atol=1e-5)
     assert loaded.sha256 == sha256_of(zips["good"])
+
+
+def test_sb3_loaders_are_never_called_without_trust(zips: dict[str, Path],
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    import stable_baselines3 as sb3
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("an SB3 unpickling loader was called")
+
+    for name in ("PPO", "A2C", "SAC", "TD3", "DDPG"):
+        monkeypatch.setattr(getattr(sb3, name), "load", refuse)
+    load_policy(str(zips["good"]), victim_observation_space(), action_space())
 
 
 @pytest.mark.parametrize("kind", ["truncated", "corrupt", "foreign", "adversary_shaped",
@@ -148,10 +167,8 @@ def test_run_with_a_bad_victim_subprocess_has_no_traceback(zips: dict[str, Path]
         capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    # The last line is the error; before it only the "load only zips you trust" warning.
-    *before, line = proc.stderr.strip().splitlines()
+    (line,) = proc.stderr.strip().splitlines()
     assert line.startswith("advtest: ") and BAD[kind] in line
-    assert all("UserWarning" in b or b.startswith(" ") for b in before), before
     assert not (tmp_path / kind).exists()
 
 
@@ -255,3 +272,252 @@ def test_manifest_architecture_mismatch_is_a_policy_error(shipped: Path) -> None
 def test_missing_shipped_policy_names_the_train_command(shipped: Path) -> None:
     with pytest.raises(PolicyError, match="advtest train"):
         load_policy("zero-sum", adversary_observation_space(), action_space())
+
+
+# --------------------------------------------------------------------------- unpickling, trust
+
+
+def _with_data(src: Path, dst: Path, edit) -> Path:
+    """A copy of an SB3 zip whose JSON ``data`` entry went through ``edit``."""
+    import json
+
+    with zipfile.ZipFile(src) as archive, zipfile.ZipFile(dst, "w") as out:
+        for item in archive.infolist():
+            raw = archive.read(item)
+            if item.filename == "data":
+                data = json.loads(raw)
+                edit(data)
+                raw = json.dumps(data).encode()
+            out.writestr(item, raw)
+    return dst
+
+
+def _payload(marker: Path) -> str:
+    """A cloudpickle-style base64 field that appends a line to ``marker`` when unpickled."""
+    import base64
+
+    class Payload:
+        def __reduce__(self):  # pragma: no cover - only ever run by an unpickler
+            return (exec, (f"open({str(marker)!r}, 'a').write('ran\\n')",))
+
+    return base64.b64encode(pickle.dumps(Payload(), protocol=2)).decode()
+
+
+@pytest.fixture
+def hostile_zip(zips: dict[str, Path], tmp_path: Path) -> tuple[Path, Path]:
+    """A user zip whose policy_kwargs name a foreign extractor and carry a pickled payload."""
+    marker = tmp_path / "payload_ran.txt"
+
+    def edit(data: dict) -> None:
+        data["policy_kwargs"] = {":type:": "<class 'dict'>", ":serialized:": _payload(marker),
+                                 "features_extractor_class": "<class 'evil.Extractor'>"}
+
+    return _with_data(zips["good"], tmp_path / "hostile.zip", edit), marker
+
+
+def test_zip_needing_unpickling_is_refused_without_trust(
+    hostile_zip: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv(policies.TRUST_ENV, raising=False)
+    path, marker = hostile_zip
+    with pytest.raises(PolicyError) as info:
+        load_policy(str(path), victim_observation_space(), action_space())
+    message = str(info.value)
+    assert "features_extractor_class" in message and "evil.Extractor" in message
+    assert "--trust-policy" in message and "ADVTEST_TRUST_POLICIES=1" in message
+    assert not marker.exists(), "the zip's pickled payload ran"
+
+
+def test_cli_refuses_it_in_one_line_and_trust_policy_unpickles_once(
+    hostile_zip: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """F11: the payload runs only with explicit trust, and then once (one algorithm's loader)."""
+    path, marker = hostile_zip
+    env = {k: v for k, v in os.environ.items() if k != policies.TRUST_ENV}
+    command = [sys.executable, "-m", "advtest.cli", "run", "nominal", "--victim", str(path),
+               "--episodes", "1", "--workers", "1", "--out", str(tmp_path / "run"),
+               "--no-progress"]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert "--trust-policy" in line and not marker.exists()
+    proc = subprocess.run([*command, "--trust-policy"], capture_output=True, text=True,
+                          timeout=120, env=env)
+    assert marker.read_text() == "ran\n", proc.stderr  # unpickled by PPO.load alone, once
+
+
+def test_trusted_zip_with_a_custom_activation_loads_with_its_one_algorithm(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import stable_baselines3 as sb3
+    import torch.nn as nn
+
+    from advtest.train.common import dummy_env
+
+    model = sb3.A2C("MlpPolicy", dummy_env(victim_observation_space(), action_space()),
+                    policy_kwargs={"net_arch": [8], "activation_fn": nn.SiLU}, device="cpu")
+    model.save(str(tmp_path / "silu.zip"))
+    monkeypatch.delenv(policies.TRUST_ENV, raising=False)
+    with pytest.raises(PolicyError, match=r"activation_fn .*SiLU.* is not a stock one.*"
+                                          r"--trust-policy"):
+        load_policy(str(tmp_path / "silu.zip"), victim_observation_space(), action_space())
+    calls: list[str] = []
+    for name in ("PPO", "A2C", "SAC", "TD3"):
+        original = getattr(sb3, name).load
+        monkeypatch.setattr(getattr(sb3, name), "load",
+                            lambda *a, _n=name, _o=original, **k: calls.append(_n) or _o(*a, **k))
+    monkeypatch.setenv(policies.TRUST_ENV, "1")
+    loaded = load_policy(str(tmp_path / "silu.zip"), victim_observation_space(), action_space())
+    assert calls == ["A2C"]
+    obs = np.zeros((3, 120), np.float32)
+    np.testing.assert_allclose(loaded.predictor.predict(obs, deterministic=True)[0],
+                               model.predict(obs, deterministic=True)[0], atol=1e-6)
+
+
+@pytest.mark.parametrize("algorithm", ["PPO", "A2C", "SAC", "TD3"])
+def test_weights_only_load_matches_sb3_for_each_algorithm(algorithm: str, tmp_path: Path) -> None:
+    import stable_baselines3 as sb3
+
+    from advtest.train.common import dummy_env
+
+    kwargs = {"buffer_size": 10} if algorithm in ("SAC", "TD3") else {}
+    model = getattr(sb3, algorithm)("MlpPolicy", dummy_env(victim_observation_space(),
+                                                           action_space()),
+                                    policy_kwargs={"net_arch": [16, 8]}, device="cpu", seed=1,
+                                    **kwargs)
+    model.save(str(tmp_path / "p.zip"))
+    zip_meta = policies.zip_metadata(zipfile.ZipFile(tmp_path / "p.zip"), "p")
+    assert policies.algorithm_of(zip_meta) == (algorithm, True)
+    loaded = load_policy(str(tmp_path / "p.zip"), victim_observation_space(), action_space())
+    assert isinstance(loaded.predictor, policies.MlpActor)
+    obs = np.random.default_rng(2).uniform(-3, 3, (17, 120)).astype(np.float32)
+    np.testing.assert_allclose(loaded.predictor.predict(obs)[0],
+                               model.predict(obs, deterministic=True)[0], atol=1e-5)
+
+
+def test_a_fifo_as_victim_is_refused_without_blocking(tmp_path: Path) -> None:
+    """F3: a FIFO named like a policy is not opened for a blocking read."""
+    fifo = tmp_path / "victim.zip"
+    os.mkfifo(fifo)
+    with pytest.raises(PolicyError, match="not a regular file"):
+        load_policy(str(fifo), victim_observation_space(), action_space())
+
+
+# --------------------------------------------------------------------------- identity by content
+
+
+def _small_other_zip(folder: Path) -> Path:
+    return _save_ppo(folder / "other.zip", victim_observation_space(), action_space())
+
+
+def test_symlink_under_a_shipped_name_is_verified_and_refused(
+    shipped: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """F1: policies/victim.zip -> another zip: the content is not the manifest's, refused."""
+    from advtest.cli import main
+
+    other = _small_other_zip(tmp_path)
+    (shipped / "victim.zip").unlink()
+    (shipped / "victim.zip").symlink_to(other)
+    for spec in ("victim", str(shipped / "victim.zip"),
+                 str(shipped / ".." / shipped.name / "victim.zip")):
+        with pytest.raises(PolicyError, match="does not match MANIFEST.yaml .*refusing"):
+            load_policy(spec, victim_observation_space(), action_space())
+    out = tmp_path / "run"
+    assert main(["run", "nominal", "--victim", str(shipped / "victim.zip"), "--episodes", "1",
+                 "--workers", "1", "--out", str(out), "--no-progress"]) == 1
+    assert "does not match MANIFEST.yaml" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_symlinked_policies_folder_and_links_into_it_are_verified(shipped: Path,
+                                                                  tmp_path: Path) -> None:
+    alias = tmp_path / "alias"
+    alias.symlink_to(shipped, target_is_directory=True)
+    link = tmp_path / "mine.zip"
+    link.symlink_to(shipped / "victim.zip")
+    for spelling in (alias / "victim.zip", link):
+        assert policies.shipped_name(spelling) == "victim.zip"
+        assert load_policy(str(spelling), victim_observation_space(),
+                           action_space()).sha256 == sha256_of(shipped / "victim.zip")
+    with (shipped / "victim.zip").open("ab") as handle:
+        handle.write(b"\0")
+    for spelling in (alias / "victim.zip", link):
+        with pytest.raises(PolicyError, match="does not match MANIFEST.yaml"):
+            load_policy(str(spelling), victim_observation_space(), action_space())
+
+
+def test_copy_of_a_shipped_zip_is_identified_by_content(shipped: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy.zip"
+    shutil.copy(shipped / "victim.zip", copy)
+    assert policies._entry_by_content(sha256_of(copy))[0] == "victim.zip"
+    _write_manifest(shipped, sha256_of(copy), net_arch=[16, 16])  # the manifest's architecture
+    with pytest.raises(PolicyError, match="do not fit the manifest's architecture"):
+        load_policy(str(copy), victim_observation_space(), action_space())
+
+
+def test_shipped_adversary_as_victim_names_the_role_and_both_spaces(
+    shipped: Path, tmp_path: Path
+) -> None:
+    adversary = _save_ppo(shipped / "adversary_safe.zip", adversary_observation_space(),
+                          action_space())
+    entries = {"victim.zip": {"sha256": sha256_of(shipped / "victim.zip"), "algorithm": "PPO",
+                              "net_arch": SMALL_ARCH, "role": "victim"},
+               "adversary_safe.zip": {"sha256": sha256_of(adversary), "algorithm": "PPO",
+                                      "net_arch": SMALL_ARCH, "role": "adversary"}}
+    (shipped / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": entries}),
+                                           encoding="utf-8")
+    with pytest.raises(PolicyError) as info:
+        load_policy("safe", victim_observation_space(), action_space())
+    assert str(info.value) == (
+        f"{adversary}: an adversary policy given as the victim: it observes (55,) (acts (4,)), "
+        "the victim observes (120,) and acts (4,)")
+
+
+# --------------------------------------------------------------------------- env versions
+
+
+def test_shipped_policy_of_another_env_version_is_refused_with_its_command(
+    shipped: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import advtest.envs
+
+    monkeypatch.setattr(advtest.envs, "ENV_VERSION", 1, raising=False)
+    _write_manifest(shipped, sha256_of(shipped / "victim.zip"),
+                    command="advtest train victim --config configs/victim.yaml --out "
+                            "policies/victim.zip")
+    with pytest.raises(PolicyError) as info:
+        load_policy("victim", victim_observation_space(), action_space())
+    assert str(info.value) == (
+        "victim: trained for env version 0, this advtest runs env version 1: observations or "
+        "actions differ; retrain it: advtest train victim --config configs/victim.yaml --out "
+        "policies/victim.zip")
+    _write_manifest(shipped, sha256_of(shipped / "victim.zip"), env_version=1)
+    assert load_policy("victim", victim_observation_space(), action_space()).label == "victim"
+
+
+def test_env_version_is_read_defensively(monkeypatch: pytest.MonkeyPatch) -> None:
+    import advtest.envs
+
+    monkeypatch.delattr(advtest.envs, "ENV_VERSION", raising=False)
+    assert policies.current_env_version() == 0
+    monkeypatch.setattr(advtest.envs, "ENV_VERSION", 1, raising=False)
+    assert policies.current_env_version() == 1
+
+
+def test_user_zip_with_a_manifest_beside_it_is_version_checked(zips: dict[str, Path],
+                                                               tmp_path: Path) -> None:
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    shutil.copy(zips["good"], folder / "p.zip")
+    entry = {"sha256": sha256_of(folder / "p.zip"), "env_version": 7,
+             "command": "advtest train victim --out mine/p.zip"}
+    (folder / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": {"p.zip": entry}}),
+                                          encoding="utf-8")
+    with pytest.raises(PolicyError, match=r"env version 7, this advtest runs env version \d+.*"
+                                          r"retrain it: advtest train victim --out mine/p.zip"):
+        load_policy(str(folder / "p.zip"), victim_observation_space(), action_space())
+    entry["sha256"] = "0" * 64  # describes other bytes: not this zip's entry
+    (folder / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": {"p.zip": entry}}),
+                                          encoding="utf-8")
+    load_policy(str(folder / "p.zip"), victim_observation_space(), action_space())

@@ -72,6 +72,21 @@ MetricName = Literal[
 ]
 AdversaryKind = Literal["none", "random", "zero-sum", "safe"]
 
+
+def _check_expect_key(value: object) -> str:
+    """An ``expect`` key: an adversary kind or a path to an adversary ``.zip``/``.onnx``."""
+    kinds = ("none", "random", "zero-sum", "safe")
+    if isinstance(value, str) and (value in kinds or (
+            value.endswith((".zip", ".onnx")) and 4 < len(value) <= 1024
+            and value.isprintable())):
+        return value
+    raise ValueError(f"expected one of {', '.join(kinds)} or a path to an adversary .zip or "
+                     f".onnx (relative to the scenario file), got {value!r}"[:300])
+
+
+#: Keys of ``expect``: adversary kinds, or adversary policy files (relative to the scenario).
+ExpectKey = Annotated[str, BeforeValidator(_check_expect_key)]
+
 Float = Annotated[float, BeforeValidator(check_float)]
 PositiveFloat = Annotated[float, BeforeValidator(check_float), Field(gt=0)]
 NonNegativeFloat = Annotated[float, BeforeValidator(check_float), Field(ge=0)]
@@ -301,8 +316,9 @@ class ScenarioSpec(_Model):
     adversary_vehicle: VehicleSpec | None = Field(
         default=None, description="Adversary vehicle; omitted: same as vehicle."
     )
-    expect: dict[AdversaryKind, tuple[Expectation, ...]] | None = Field(
-        default=None, description="Expectations per adversary kind, for the pytest plugin."
+    expect: dict[ExpectKey, tuple[Expectation, ...]] | None = Field(
+        default=None, description="Expectations per adversary kind or adversary policy file "
+        "(.zip/.onnx, relative to the scenario file), for the pytest plugin."
     )
 
     _source_path: Path | None = PrivateAttr(None)
