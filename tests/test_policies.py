@@ -521,3 +521,12 @@ def test_user_zip_with_a_manifest_beside_it_is_version_checked(zips: dict[str, P
     (folder / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": {"p.zip": entry}}),
                                           encoding="utf-8")
     load_policy(str(folder / "p.zip"), victim_observation_space(), action_space())
+
+
+def test_zip_trained_on_another_action_box_is_refused(tmp_path: Path) -> None:
+    """A v0 policy ([0, 1] throttle and brake) cannot silently drive a v1 env, and vice versa."""
+    other = gym.spaces.Box(-np.ones(4, np.float32) * 2, np.ones(4, np.float32) * 2)
+    path = _save_ppo(tmp_path / "wide.zip", victim_observation_space(), other)
+    with pytest.raises(PolicyError, match=r"acts in the box \[-2.0, -2.0, -2.0, -2.0\] .. "
+                                          r"\[2.0, 2.0, 2.0, 2.0\], this env's action box is "):
+        load_policy(str(path), victim_observation_space(), action_space())

@@ -39,6 +39,16 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
 
 
+def _require(module: str, label: str) -> Any:
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise PolicyError(f"{label}: ONNX support needs {module}: pip install "
+                          "'advtest[onnx]'") from None
+
+
 class OnnxPolicy:
     """A policy served by an onnxruntime session.
 
@@ -50,7 +60,7 @@ class OnnxPolicy:
     """
 
     def __init__(self, data: bytes, label: str, observation_size: int, action_size: int) -> None:
-        import onnxruntime as ort
+        ort = _require("onnxruntime", label)
 
         options = ort.SessionOptions()
         options.intra_op_num_threads = 1
@@ -137,7 +147,7 @@ def load_onnx(path: Path, observation_space: Any, action_space: Any) -> LoadedPo
 
 def actor_to_onnx(actor: MlpActor, *, metadata: dict[str, str] | None = None) -> Any:
     """An ``onnx.ModelProto`` computing ``actor.predict`` for a batch."""
-    import onnx
+    onnx = _require("onnx", "export")
     from onnx import TensorProto, helper, numpy_helper
 
     nodes, inits = [], []

@@ -262,6 +262,20 @@ def check_spaces(label: str, policy_obs: Any, policy_act: Any, observation_space
             f" needs {tuple(action_space.shape)} (observes {obs_shape})")
 
 
+def check_action_box(label: str, policy_space: Any, action_space: Any) -> None:
+    """Refuse a policy trained on another action box (e.g. for another env version)."""
+    low, high = getattr(policy_space, "low", None), getattr(policy_space, "high", None)
+    if low is None or high is None or not hasattr(action_space, "low"):
+        return
+    if not (np.allclose(low, action_space.low) and np.allclose(high, action_space.high)):
+        raise PolicyError(
+            f"{label}: acts in the box {np.asarray(low).tolist()} .. "
+            f"{np.asarray(high).tolist()}, this env's action box is "
+            f"{action_space.low.tolist()} .. {action_space.high.tolist()} (trained for "
+            f"another env version? this advtest runs env version {current_env_version()}; see "
+            "`advtest spec victim`)")
+
+
 # --------------------------------------------------------------------------- numpy actors
 
 _NP_ACTIVATIONS = {
@@ -691,12 +705,13 @@ def load_policy(spec: str | Path, observation_space: Any, action_space: Any, *,
         check_env_version(text, entry)
     else:
         side = _side_entry(path, sha)
-        if side is not None:
+        if side is not None and "env_version" in side:  # older training manifests lack it
             check_env_version(text, side)
     model = load_sb3_bytes(data, str(path), entry=entry, trust=trust_requested(trust))
     check_spaces(str(path), getattr(model.observation_space, "shape", None),
                  getattr(model.action_space, "shape", None), observation_space, action_space,
                  policy_role=(entry or {}).get("role"))
+    check_action_box(str(path), model.action_space, action_space)
     # The numpy forward pass gives SB3's deterministic action ~100x faster per call.
     predictor = mlp_actor_from_sb3(model) or model
     return LoadedPolicy(predictor, text, path, sha)

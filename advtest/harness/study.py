@@ -142,11 +142,11 @@ class Missing:
 
 def missing_policies(victim: str) -> list[Missing]:
     """Shipped policies the study needs that are absent."""
-    from advtest.agents.policies import shipped_policy_path
+    from advtest.agents.policies import SHIPPED_NAMES, shipped_policy_path
 
     missing = []
-    if victim not in ("scripted", "random"):
-        path = Path(victim) if victim.endswith(".zip") else shipped_policy_path(victim)
+    if victim in SHIPPED_NAMES or victim.endswith((".zip", ".onnx")):  # not module:factory
+        path = Path(victim) if victim.endswith((".zip", ".onnx")) else shipped_policy_path(victim)
         if not path.exists():
             missing.append(Missing("all", victim, path))
     for name, (_, adversary) in STUDY_CONDITIONS.items():
