@@ -1,0 +1,1 @@
+"""Bridges that let policies trained in other simulators drive advtest victims."""
