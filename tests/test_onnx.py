@@ -142,7 +142,7 @@ def _raw_model(input_shape: list, n_inputs: int = 1, dtype: int | None = None) -
 
 
 @pytest.mark.parametrize("name,data,message", [
-    ("garbage", b"not a protobuf at all", "not a loadable ONNX model"),
+    ("garbage", b"not a protobuf at all", "not a valid ONNX model"),
     ("narrow", _raw_model(["batch", 7]), "ONNX input 'x0' has shape ['batch', 7]; the victim "
                                          "observes (120,) floats, so the input must be "
                                          "[batch, 120]"),

@@ -49,6 +49,19 @@ def _require(module: str, label: str) -> Any:
                           "'advtest[onnx]'") from None
 
 
+def _check_model(data: bytes, label: str) -> None:
+    """Parse and check the model with ``onnx`` (when installed) before onnxruntime sees it."""
+    try:
+        import onnx
+    except ImportError:
+        return
+    try:
+        model = onnx.load_model_from_string(data)
+        onnx.checker.check_model(model)
+    except Exception as exc:  # noqa: BLE001 - DecodeError, ValidationError, ...
+        raise PolicyError(f"{label}: not a valid ONNX model ({_one_line(exc)})") from None
+
+
 class OnnxPolicy:
     """A policy served by an onnxruntime session.
 
@@ -66,12 +79,17 @@ class OnnxPolicy:
         options.intra_op_num_threads = 1
         options.inter_op_num_threads = 1
         options.log_severity_level = 3
+        _check_model(data, label)
         try:
             self._session = ort.InferenceSession(data, options,
                                                  providers=["CPUExecutionProvider"])
+            inputs = self._session.get_inputs()
+            outputs = self._session.get_outputs()
+            self.metadata = dict(self._session.get_modelmeta().custom_metadata_map)
         except Exception as exc:  # noqa: BLE001 - invalid protobuf, unknown op, ...
             raise PolicyError(f"{label}: not a loadable ONNX model ({_one_line(exc)})") from None
-        inputs = self._session.get_inputs()
+        if not outputs:
+            raise PolicyError(f"{label}: ONNX model has no output")
         if len(inputs) != 1:
             raise PolicyError(f"{label}: ONNX model has {len(inputs)} inputs "
                               f"({', '.join(i.name for i in inputs)}); a policy takes one, the "
@@ -92,13 +110,12 @@ class OnnxPolicy:
         if self._fixed_batch not in (None, 1):
             raise PolicyError(f"{label}: ONNX input {inp.name!r} has a fixed batch of "
                               f"{shape[0]}; export it with a dynamic or unit batch")
-        out_shape = list(self._session.get_outputs()[0].shape)
+        out_shape = list(outputs[0].shape)
         if out_shape and isinstance(out_shape[-1], int) and out_shape[-1] != action_size:
             raise PolicyError(f"{label}: ONNX output has shape {out_shape}; the action is "
                               f"({action_size},) floats")
         self._input = inp.name
-        self._output = self._session.get_outputs()[0].name
-        self.metadata = dict(self._session.get_modelmeta().custom_metadata_map)
+        self._output = outputs[0].name
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, None]:

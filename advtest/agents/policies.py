@@ -460,7 +460,7 @@ def algorithm_of(meta: dict[str, Any]) -> tuple[str | None, bool]:
     policy_class = meta.get("policy_class")
     if not isinstance(policy_class, dict):
         return None, False
-    module = policy_class.get("__module__")
+    module = str(policy_class.get("__module__"))
     name = None
     for value in policy_class.values():
         match = re.match(r"^<function (\w+)\.__init__ at ", str(value))
@@ -469,7 +469,7 @@ def algorithm_of(meta: dict[str, Any]) -> tuple[str | None, bool]:
             break
     family = _ALGORITHMS.get((module, name))
     stock = family is not None
-    family = family or _MODULE_ALGORITHMS.get(str(module))
+    family = family or _MODULE_ALGORITHMS.get(module)
     if family == "PPO/A2C":
         family = "PPO" if "clip_range" in meta else "A2C"
     return family, stock
@@ -483,9 +483,12 @@ def _box_from_meta(meta: dict[str, Any], key: str, *, need_bounds: bool) -> Any:
         kind = space.get(":type:") if isinstance(space, dict) else type(space).__name__
         raise _NeedsUnpickling(f"its {key} is not a gymnasium Box ({kind})")
     shape = space.get("_shape")
-    if not isinstance(shape, list) or not all(isinstance(n, int) and n > 0 for n in shape):
+    if not isinstance(shape, list) or not 0 < len(shape) <= 8 or not all(
+            isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 1 << 20 for n in shape):
         raise _NeedsUnpickling(f"its {key} has no readable shape")
-    size = int(np.prod(shape))
+    size = int(np.prod(shape, dtype=np.int64))
+    if size > 1 << 20:
+        raise _NeedsUnpickling(f"its {key} has {size} elements")
 
     def bound(name: str, fill: float) -> np.ndarray | None:
         text = space.get(name) if space.get(name) is not None else space.get(f"{name}_repr")
@@ -504,7 +507,11 @@ def _box_from_meta(meta: dict[str, Any], key: str, *, need_bounds: bool) -> Any:
         if need_bounds:
             raise _NeedsUnpickling(f"its {key} bounds are not readable")
         low, high = np.full(shape, -np.inf, np.float32), np.full(shape, np.inf, np.float32)
-    return gym.spaces.Box(low, high, dtype=np.float32)
+    try:
+        return gym.spaces.Box(low, high, dtype=np.float32)
+    except (ValueError, TypeError) as exc:
+        raise _NeedsUnpickling(f"its {key} is not a valid box "
+                               f"({' '.join(str(exc).split())[:120]})") from None
 
 
 def _policy_kwargs(meta: dict[str, Any], entry: dict[str, Any] | None) -> dict[str, Any]:
@@ -568,7 +575,7 @@ def _rebuild(meta: dict[str, Any], state: dict[str, Any], entry: dict[str, Any] 
                                         policy_kwargs=kwargs, device="cpu",
                                         **({"buffer_size": 1} if algorithm in ("SAC", "TD3")
                                            else {}))
-    except (TypeError, ValueError, KeyError, AssertionError) as exc:
+    except Exception as exc:  # noqa: BLE001 - any settings SB3 cannot build from
         raise _NeedsUnpickling(f"its settings do not rebuild a {algorithm} MLP policy "
                                f"({' '.join(str(exc).split())[:160]})") from None
     try:
