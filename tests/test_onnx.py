@@ -21,6 +21,21 @@ from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.parking import action_space, victim_observation_space
 
 pytest_plugins = ["pytester"]
+
+# pytester's in-process runs restore sys.modules afterwards, and torch, onnx and onnxruntime
+# cannot be imported twice in one process: import what the inner sessions need here.
+import onnx  # noqa: E402, F401
+import onnxruntime  # noqa: E402, F401
+import stable_baselines3  # noqa: E402, F401
+import torch  # noqa: E402, F401
+import torch._dynamo  # noqa: E402, F401 (imported lazily by torch.manual_seed)
+import tqdm.auto  # noqa: E402, F401
+
+import advtest.agents.onnx_policy  # noqa: E402, F401
+import advtest.agents.scripted  # noqa: E402, F401
+import advtest.harness.lockstep  # noqa: E402, F401
+import advtest.harness.study  # noqa: E402, F401
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -120,7 +135,7 @@ def test_pytest_gate_with_an_onnx_victim(pytester: pytest.Pytester, tmp_path: Pa
           none:
             - {metric: success_rate, op: ">=", value: 0.9}
     """))
-    result = pytester.runpytest("gate.yaml", "--advtest-victim", onnx_file.name,
+    result = pytester.runpytest_subprocess("gate.yaml", "--advtest-victim", onnx_file.name,
                                 "--advtest-episodes", "16", "-p", "no:randomly")
     result.assert_outcomes(passed=1)
 
@@ -201,3 +216,23 @@ def test_export_refuses_what_it_cannot_export(tmp_path: Path, capsys) -> None:
     assert main(["export", "--onnx", str(tmp_path / "p.zip"), "--out",
                  str(tmp_path / "x.txt")]) == 1
     assert "--out must end in .onnx" in capsys.readouterr().err
+
+
+def test_pytest_gate_with_an_untrained_onnx_victim_fails_on_the_data(
+    pytester: pytest.Pytester, tmp_path: Path
+) -> None:
+    """Independent of the shipped policies: the gate runs the ONNX victim and judges its data."""
+    _sb3("PPO", victim_observation_space(), tmp_path / "p.zip")
+    export_onnx(str(tmp_path / "p.zip"), pytester.path / "untrained.onnx")
+    text = (REPO / "scenarios" / "nominal.yaml").read_text()
+    text = re.sub(r"^expect:.*\Z", "", text, flags=re.MULTILINE | re.DOTALL)
+    pytester.makefile(".yaml", gate=text + textwrap.dedent("""
+        expect:
+          none:
+            - {metric: success_rate, op: ">=", value: 0.9}
+    """))
+    result = pytester.runpytest_subprocess("gate.yaml", "--advtest-victim", "untrained.onnx",
+                                "--advtest-episodes", "16", "-p", "no:randomly")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*advtest gate success_rate>=0.9 violated*",
+                                 "*victim untrained.onnx*"])

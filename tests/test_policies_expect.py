@@ -14,6 +14,21 @@ from advtest.scenario.errors import ScenarioError
 from advtest.scenario.loader import load_scenario
 
 pytest_plugins = ["pytester"]
+
+# pytester's in-process runs restore sys.modules afterwards, and torch, onnx and onnxruntime
+# cannot be imported twice in one process: import what the inner sessions need here.
+import onnx  # noqa: E402, F401
+import onnxruntime  # noqa: E402, F401
+import stable_baselines3  # noqa: E402, F401
+import torch  # noqa: E402, F401
+import torch._dynamo  # noqa: E402, F401 (imported lazily by torch.manual_seed)
+import tqdm.auto  # noqa: E402, F401
+
+import advtest.agents.onnx_policy  # noqa: E402, F401
+import advtest.agents.scripted  # noqa: E402, F401
+import advtest.harness.lockstep  # noqa: E402, F401
+import advtest.harness.study  # noqa: E402, F401
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -68,8 +83,9 @@ def test_gate_against_an_adversary_zip_named_in_expect(pytester: pytest.Pytester
           ../adversaries/missing.zip:
             - {metric: success_rate, op: ">=", value: 0.9}
     """), encoding="utf-8")
-    result = pytester.runpytest("gates", "--advtest-victim", "scripted", "--advtest-episodes",
-                                "32", "-p", "no:randomly", "-v")
+    result = pytester.runpytest_subprocess("gates", "--advtest-victim", "scripted",
+                                           "--advtest-episodes", "32", "-p", "no:randomly",
+                                           "-v")
     # The scripted parker parks without an adversary and fails against the rammer.
     result.assert_outcomes(passed=1, failed=2)
     out = result.stdout.str()

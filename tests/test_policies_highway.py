@@ -20,6 +20,22 @@ from advtest.bridges.highway import GOAL, KinematicsGoalBridge, load_highway_zip
 from advtest.envs.parking import action_space
 
 highway_env = pytest.importorskip("highway_env")
+pytest_plugins = ["pytester"]
+
+# pytester's in-process runs restore sys.modules afterwards, and torch, onnx and onnxruntime
+# cannot be imported twice in one process: import what the inner sessions need here.
+import onnx  # noqa: E402, F401
+import onnxruntime  # noqa: E402, F401
+import stable_baselines3  # noqa: E402, F401
+import torch  # noqa: E402, F401
+import torch._dynamo  # noqa: E402, F401 (imported lazily by torch.manual_seed)
+import tqdm.auto  # noqa: E402, F401
+
+import advtest.agents.onnx_policy  # noqa: E402, F401
+import advtest.agents.scripted  # noqa: E402, F401
+import advtest.harness.lockstep  # noqa: E402, F401
+import advtest.harness.study  # noqa: E402, F401
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -177,8 +193,6 @@ def test_advtest_run_with_the_bridged_highway_policy(her_sac_zip, tmp_path: Path
                                         "zip to bridge (e.g. ADVTEST_HIGHWAY_POLICY=her_sac.zip)")
 
 
-pytest_plugins = ["pytester"]
-
 
 def test_pytest_gate_with_the_bridged_highway_policy(her_sac_zip, pytester: pytest.Pytester,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
@@ -194,7 +208,7 @@ def test_pytest_gate_with_the_bridged_highway_policy(her_sac_zip, pytester: pyte
           none:
             - {metric: success_rate, op: ">=", value: 0.9}
     """))
-    result = pytester.runpytest("gate.yaml", "--advtest-victim",
+    result = pytester.runpytest_subprocess("gate.yaml", "--advtest-victim",
                                 "advtest.bridges.highway:make_policy", "--advtest-episodes", "16",
                                 "-p", "no:randomly")
     # 60 training steps do not make a parker: the gate runs and fails on the data.

@@ -21,6 +21,20 @@ from advtest.envs.parking import action_space, victim_observation_space
 
 pytest_plugins = ["pytester"]
 
+# pytester's in-process runs restore sys.modules afterwards, and torch, onnx and onnxruntime
+# cannot be imported twice in one process: import what the inner sessions need here.
+import onnx  # noqa: E402, F401
+import onnxruntime  # noqa: E402, F401
+import stable_baselines3  # noqa: E402, F401
+import torch  # noqa: E402, F401
+import torch._dynamo  # noqa: E402, F401 (imported lazily by torch.manual_seed)
+import tqdm.auto  # noqa: E402, F401
+
+import advtest.agents.onnx_policy  # noqa: E402, F401
+import advtest.agents.scripted  # noqa: E402, F401
+import advtest.harness.lockstep  # noqa: E402, F401
+import advtest.harness.study  # noqa: E402, F401
+
 MODULE = '''
 import numpy as np
 import gymnasium as gym
@@ -148,10 +162,12 @@ def test_pytest_gate_with_an_imported_victim(pytester: pytest.Pytester) -> None:
             - {metric: success_rate, op: ">=", value: 0.6}
     """))
     pytester.syspathinsert()
-    result = pytester.runpytest("gate.yaml", "--advtest-victim", "gate_policies:make_parker",
-                                "--advtest-episodes", "16", "-p", "no:randomly")
+    result = pytester.runpytest_subprocess(
+        "gate.yaml", "--advtest-victim", "gate_policies:make_parker", "--advtest-episodes", "16",
+        "-p", "no:randomly")
     result.assert_outcomes(passed=1)
-    result = pytester.runpytest("gate.yaml", "--advtest-victim", "gate_policies:WrongWidth",
-                                "--advtest-episodes", "16", "-p", "no:randomly")
+    result = pytester.runpytest_subprocess(
+        "gate.yaml", "--advtest-victim", "gate_policies:WrongWidth", "--advtest-episodes", "16",
+        "-p", "no:randomly")
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*returned actions of shape (2, 2), expected (2, 4)*"])
