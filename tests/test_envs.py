@@ -307,7 +307,8 @@ def test_safe_reward_counts_every_collision_event_in_a_step():
         (_, r_zero, *_), (_, r_safe, _, _, info) = (env.step(THROTTLE) for env in envs.values())
         if info["adversary_collisions"]["environment"]:
             break
-    assert info["adversary_collisions"] == {"victim": 0, "environment": 2, "wall": 0, "adversary": 0}
+    assert info["adversary_collisions"] == {"victim": 0, "environment": 2, "wall": 0,
+                                            "adversary": 0}
     assert r_safe - r_zero == pytest.approx(2 * R_COLLISION, abs=1e-9)
 
 

@@ -38,8 +38,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 #: Upward imports known today, each fixed by the lead in the engine rooms (issue #18.1); remove
 #: an entry when its import is gone (the test fails on stale entries too).
 KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset({
-    # agents.policies builds a dummy env through the trainer's train/common.dummy_env.
-    ("advtest.agents.policies", "advtest.train"),
 })
 
 

@@ -250,3 +250,14 @@ def test_the_zero_action_coasts_so_an_untrained_policy_explores():
     world.step(to_controls([0.0, 0.0, 0.0, 0.0]), ())
     # Rolling resistance only: 0.3 m/s^2.
     assert world.victim.state.speed_m_s == pytest.approx(1.0 - 0.3 * world.dt_s)
+
+
+def test_finite_out_of_range_actions_are_clipped_not_faults():
+    class Wild:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.tile(np.array([5.0, -3.0, 2.0, 9.0], np.float32), (len(obs), 1)), None
+
+    jobs = ((i, sample_layout(NOMINAL, episode_seed(0, i))) for i in range(4))
+    for finished in play_lockstep(jobs, Wild(), None):
+        assert finished.match.termination != "policy_fault"
+        assert finished.match.world.victim.state.reverse  # a3 = 9 > 0: reverse gear

@@ -125,10 +125,8 @@ class KillingAdversary:
         ([np.nan, 0.0, 0.0, 0.0], "victim action is not finite"),
         ([0.5, 0.0, np.inf, 0.0], "victim action is not finite"),
         ([0.5, 0.0, -np.inf, 0.0], "victim action is not finite"),
-        ([2.0, 0.0, 0.0, 0.0], "victim action outside the action box"),
-        ([0.5, 0.0, -1.5, 0.0], "victim action outside the action box"),
     ],
-    ids=["nan", "inf", "-inf", "throttle_2", "steer_-1.5"],
+    ids=["nan", "inf", "-inf"],
 )
 def test_victim_faults_end_only_their_episode(short: Path, tmp_path: Path, bad: list[float],
                                               fault_text: str,

@@ -266,9 +266,10 @@ class ScriptedExitDriver:
     """A naturalistic neighbour that pulls out of its slot, from its own O_A frame only.
 
     It waits a random 0-6 s, leaves its slot in the gear that points out of it (reversing if it
-    is parked nose-in) straight until its far bumper is 1.5 m inside the slot line, turns towards a random
-    end of the aisle with full steering, then drives forward along the aisle for 8-15 m and
-    stops. Speeds follow a human-like profile: at most 1.2 m/s^2 of acceleration, 1.0 m/s while
+    is parked nose-in) straight until its far bumper is 1.5 m inside the slot line, turns towards
+    a random end of the aisle with full steering, then drives forward along the aisle for
+    8-15 m and stops. Speeds follow a human-like profile: at most 1.2 m/s^2 of acceleration,
+    1.0 m/s while
     leaving and turning, 2.0 m/s along the aisle. It never looks at the victim: it is the
     "neighbour who just leaves" baseline against which the learned adversaries' effect is
     measured. Geometry is read in the target slot's frame (u into the target slot, w along the

@@ -1,10 +1,11 @@
-"""A PettingZoo ``ParallelEnv`` view of one parking match: the victim and every adversary act.
+"""A PettingZoo ``ParallelEnv`` view of one parking match: the victim and every adversary.
 
 Agents are ``victim`` and ``adversary_0`` .. ``adversary_{n-1}`` (n from the scenario; every
 layout of the scenario must have the same number). Observations and actions are the
 single-agent envs' (``advtest.spaces``). Rewards: the victim gets R_V; each adversary gets
 R_A = -R_V (``reward_mode="zero_sum"``) or -R_V + R_r + R_s (``"safe"``), the penalties counted
-over all adversaries as in ``AdversarialParking-v1`` (a shared team reward). The match ends for all agents at once (victim collision, success or
+over all adversaries as in ``AdversarialParking-v1`` (a shared team reward). The match ends
+for all agents at once (victim collision, success or
 timeout), as in the single-agent envs.
 """
 
@@ -48,12 +49,12 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
                             else adversary_observation_space()) for a in self.possible_agents}
         self._action = action_space()
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - spaces must be the same objects
+    @functools.cache  # noqa: B019 - spaces must be the same objects
     def observation_space(self, agent: str) -> Any:
         """The agent's observation space."""
         return self._spaces[agent]
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> Any:
         """The agent's action space (the same normalised 4-vector for every agent)."""
         return self._action

@@ -104,19 +104,21 @@ def play_lockstep(
         refill()
 
 
-_LOW, _HIGH = (ACTION_LOW - 1e-3).tolist(), (ACTION_HIGH + 1e-3).tolist()
+_LOW, _HIGH = ACTION_LOW.tolist(), ACTION_HIGH.tolist()
 
 
 def _fault(action: np.ndarray, who: str) -> str | None:
-    if action.shape == (4,):  # fast path in plain Python: the common, healthy case
-        values = action.tolist()
-        if all(lo <= v <= hi for v, lo, hi in zip(values, _LOW, _HIGH, strict=True)):
-            return None  # (NaN fails every comparison, so it falls through)
+    """A policy fault: a wrong shape, NaN or inf.
+
+    Finite out-of-range values are clipped into the box in place, as the victim contract says
+    (``advtest spec victim``).
+    """
     if action.shape != (4,):
         return f"{who} action has shape {action.shape}, expected (4,)"
+    values = action.tolist()
+    if all(lo <= v <= hi for v, lo, hi in zip(values, _LOW, _HIGH, strict=True)):
+        return None  # the common, healthy case (NaN fails every comparison, so it falls through)
     if not np.all(np.isfinite(action)):
-        return f"{who} action is not finite: {action.tolist()}"
-    # SB3 Gaussian policies are clipped to the box by predict; allow rounding slack only.
-    if np.any(action < ACTION_LOW - 1e-3) or np.any(action > ACTION_HIGH + 1e-3):
-        return f"{who} action outside the action box: {action.tolist()}"
+        return f"{who} action is not finite: {values}"
+    np.clip(action, ACTION_LOW, ACTION_HIGH, out=action)
     return None

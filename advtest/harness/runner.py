@@ -54,8 +54,11 @@ class RunSpec:
 
 @dataclass(frozen=True)
 class EpisodeRandom:
-    """A scripted adversary kind whose streams draw from per-episode RNGs (``random``: held
-    random actions; ``scripted-exit``: a neighbour that pulls out), independent of batching."""
+    """A scripted adversary kind whose streams draw from per-episode RNGs.
+
+    ``random``: held random actions; ``scripted-exit``: a neighbour that pulls out. The
+    streams do not depend on batching.
+    """
 
     kind: str = "random"
     per_episode_rng = True

@@ -98,8 +98,10 @@ def build_lot(
 
 
 def block_area(slot: Slot, aisle_width: float, area: str = "slot_and_aisle") -> Box:
-    """Ar_tgt: the target slot's width, from its back edge to its front (``slot``) or across
-    the whole aisle (``slot_and_aisle``)."""
+    """Ar_tgt: the target slot's width, from its back edge to its front or across the aisle.
+
+    ``slot``: the slot only; ``slot_and_aisle``: the slot and the whole aisle in front of it.
+    """
     sign = 1.0 if slot.heading_rad > 0 else -1.0
     back = sign * (aisle_width / 2 + slot.depth_m)
     front = sign * aisle_width / 2 if area == "slot" else -sign * aisle_width / 2

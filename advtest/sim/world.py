@@ -318,9 +318,12 @@ class World:
 
     # -- stepping -------------------------------------------------------------------------
     def _physics_steps_for_period(self) -> int:
-        """Physics steps for the coming control period: fine only where a moving car could
-        reach another shape within the period (bounding circles against parked cars and
-        cars, the lot's inner bounds against walls: conservative, cheap)."""
+        """Physics steps for the coming control period (fine near another shape).
+
+        Fine only where a moving car could reach another shape within the period (bounding
+        circles against parked cars and cars, the lot's inner bounds against walls:
+        conservative, cheap).
+        """
         dt = self.dt_s
         speeds = [max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s))
                   for car in self._cars]
@@ -456,8 +459,11 @@ class World:
         return cache
 
     def in_block_area(self, vehicle: Vehicle, rule: str | None = None) -> bool:
-        """Whether ``vehicle`` is in Ar_tgt (the blocking area) by the layout's rule (or
-        ``rule``): ``centre`` inside the area, or any part of its ``footprint`` overlapping it."""
+        """Whether ``vehicle`` is in Ar_tgt (the blocking area) by the layout's rule.
+
+        ``rule`` overrides it: ``centre`` inside the area, or any part of its ``footprint``
+        overlapping it.
+        """
         return self.in_box(vehicle, self.layout.block_area, rule or self.layout.block_rule)
 
     def in_box(self, vehicle: Vehicle, b: Box, rule: str) -> bool:

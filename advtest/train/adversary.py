@@ -29,7 +29,6 @@ from advtest.train.common import (
     ppo_hyperparameters,
 )
 
-
 #: The columns of an adversary's evaluation (curve CSV and manifest), in order.
 EVAL_KEYS = ("victim_success", "adversary_victim_contact_rate", "victim_collision_rate",
              "collisions_all", "collisions_env", "block_time_steps", "timeout_rate")
@@ -37,9 +36,11 @@ EVAL_KEYS = ("victim_success", "adversary_victim_contact_rate", "victim_collisio
 
 def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
                   seed: int) -> dict[str, float]:
-    """Victim success and adversary behaviour over fixed seeds, by the metric registry's
-    definitions (``victim_collision_rate``: any victim collision; CR_V:
-    ``adversary_victim_contact_rate``)."""
+    """Victim success and adversary behaviour over fixed seeds.
+
+    By the metric registry's definitions (``victim_collision_rate``: any victim collision;
+    CR_V: ``adversary_victim_contact_rate``).
+    """
     from advtest.envs.scenarios import layout_factory
     from advtest.harness.runner import RunSpec, record_from_match
     from advtest.metric_registry import episode_values

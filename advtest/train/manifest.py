@@ -10,7 +10,6 @@ import yaml
 
 from advtest.agents.policies import MANIFEST, sha256_of
 
-
 #: What a training run itself writes into a checkout: not a change to the code that made it.
 TRAINING_OUTPUTS = ("policies/", "reports/training/")
 
@@ -27,8 +26,11 @@ def git_commit() -> str:
 
 
 def require_clean_for(out: Path, what: str) -> None:
-    """Refuse to train a *shipped* policy (one written into the shipped policies folder) from a
-    checkout with uncommitted changes: its manifest must name a commit that reproduces it."""
+    """Refuse to train a shipped policy from a checkout with uncommitted changes.
+
+    A shipped policy is one written into the shipped policies folder: its manifest must name a
+    commit that reproduces it.
+    """
     from advtest.paths import policies_dir
     from advtest.provenance import require_clean_tree
 
