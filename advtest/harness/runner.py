@@ -240,9 +240,8 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
     ``predictors`` maps a victim or adversary name of ``spec`` to a predictor object used
     instead of loading that policy (it must be picklable for worker processes or Ray).
     """
-    from tqdm.auto import tqdm
-
     from advtest.paths import resolve_scenario
+    from advtest.progress import progress_bar
     from advtest.scenario.loader import load_scenario
 
     scenario = load_scenario(resolve_scenario(spec.scenario))  # ScenarioError: located, clean
@@ -268,8 +267,8 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
     chunks = [c for c in spec.chunks() if c >= first_chunk]
     kept = {"success": 0, "failure": 0}
     records = [_slim(r, kept) for r in done]
-    bar = tqdm(total=spec.episodes, initial=resumed_from, desc=label or spec.adversary,
-               unit="ep", disable=not progress, dynamic_ncols=True)
+    bar = progress_bar(spec.episodes, initial=resumed_from, desc=label or spec.adversary,
+                       unit="ep", disable=not progress)
     successes = sum(r.success for r in records)
     try:
         for chunk_records in _chunk_results(spec, chunks, workers, backend, address,
