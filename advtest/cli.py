@@ -84,7 +84,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="rebuild reports from run or study folders' records")
     p.add_argument("dirs", nargs="+", type=Path)
-    p.add_argument("--baseline", type=Path, default=None, help="folder to compare against")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="folder to compare against (same scenario; other victims labelled)")
+    p.add_argument("--compare", action="store_true",
+                   help="put the runs side by side: each metric's change against the first "
+                        "run and its significance")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: first dir)")
 
     p = sub.add_parser("train", help="train a victim or an adversary")
@@ -201,7 +205,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from advtest.report.build import rebuild_reports
 
         out = args.out or args.dirs[0]
-        path = rebuild_reports(list(args.dirs), out, args.baseline, command=command_line())
+        path = rebuild_reports(list(args.dirs), out, args.baseline, command=command_line(),
+                               compare_runs=args.compare)
         print(f"wrote {path} and {path.with_suffix('.md')}")
         return 0
     if args.command == "train":
