@@ -184,7 +184,9 @@ STUDY = {
 
 @pytest.fixture(scope="module")
 def study_records() -> dict[str, list[EpisodeRecord]]:
-    return {name: make_condition(n, k, adversary=adv) for name, (adv, n, k) in STUDY.items()}
+    return {name: make_condition(n, k, adversary=adv,
+                                 scenario="nominal" if adv == "none" else "adjacent_exit")
+            for name, (adv, n, k) in STUDY.items()}
 
 
 @pytest.fixture(scope="module")
@@ -289,7 +291,7 @@ def test_report_files_and_figures(study_report):
     assert len(figures) == 2 + 2 + 4 + 4  # training and random fail once
     for fig in figures:
         assert f"](figures/{fig.name})" in md
-    assert html.count("<svg") == len(figures)
+    assert html.count("<figure><svg") == len(figures)  # the static figures, inlined
     assert "<figcaption>" in html
 
 
@@ -297,7 +299,9 @@ def test_html_is_self_contained(study_report):
     html = (study_report / "report.html").read_text()
     assert not re.search(r"\bsrc\s*=", html, re.I)
     assert not re.search(r"href\s*=\s*[\"']?(https?:)?//", html, re.I)
-    assert "<link" not in html and "@import" not in html and "<script" not in html
+    assert "<link" not in html and "@import" not in html
+    assert html.count("<script") == 1 and "<script>" in html  # one inline script, no src
+    assert not re.search(r"\b(fetch|XMLHttpRequest|import\s*\()", html)
     assert not re.search(r"url\((?!#)", html)
 
 
@@ -342,7 +346,7 @@ def test_failure_gallery_is_capped(tmp_path):
     md = (tmp_path / "report.md").read_text()
     gallery = md.split("## Failure gallery")[1]
     assert gallery.count("advtest run") == 20
-    assert "8 more failures (28 in all)" in gallery
+    assert "8 less severe failures (28 in all)" in gallery
 
 
 def test_yaml_strings_are_escaped(tmp_path):
@@ -352,7 +356,7 @@ def test_yaml_strings_are_escaped(tmp_path):
     results["provenance"]["command"] = "advtest run '<b>x</b>'"
     write_reports(tmp_path, results, records)
     html = (tmp_path / "report.html").read_text()
-    assert "<script>" not in html and "<img" not in html and "<b>" not in html
+    assert "<script>alert" not in html and "<img" not in html and "<b>" not in html
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "<strong>ok</strong>" in html
     md = (tmp_path / "report.md").read_text()

@@ -463,10 +463,25 @@ def factor_breakdown(facts: Sequence[EpisodeFacts]) -> list[Factor]:
         big = [lv.success.value for lv in levels if lv.n >= MIN_LEVEL_EPISODES]
         spread = (max(big) - min(big)) if len(big) >= 2 else 0.0  # type: ignore[operator]
         out.append(Factor(name, levels, spread))
-    # Factors with a level significantly apart from the rest first, then by spread.
-    out.sort(key=lambda fac: (min(lv.p_vs_rest for lv in fac.levels) >= 0.05, -fac.spread,
-                              fac.name))
+    # Factors with a level significantly worse than the rest first, then those with a level
+    # significantly apart (better), then by spread.
+    out.sort(key=lambda fac: (_min_p(fac, worse_only=True) >= 0.05, _min_p(fac) >= 0.05,
+                              -fac.spread, fac.name))
     return out
+
+
+def _min_p(factor: Factor, *, worse_only: bool = False) -> float:
+    """Smallest level-vs-rest p-value of a factor (only levels below the rest if asked)."""
+    n_all = sum(lv.n for lv in factor.levels)
+    k_all = sum(lv.success.k for lv in factor.levels)
+    best = 1.0
+    for lv in factor.levels:
+        rest_n = n_all - lv.n
+        if worse_only and (rest_n == 0 or (lv.success.value or 0.0)
+                           >= (k_all - lv.success.k) / rest_n):
+            continue
+        best = min(best, lv.p_vs_rest)
+    return best
 
 
 def weakest_spots(factors: Sequence[Factor], limit: int = 3) -> list[tuple[Factor, FactorLevel]]:

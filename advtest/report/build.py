@@ -841,6 +841,7 @@ def _md_context(context: dict[str, Any]) -> dict[str, Any]:
     md["figure_link"] = lambda fig: _MdRaw(f"![{_md_text(fig.caption)}]({fig.file})")
     md["code"] = _MdCode
     md["sha"] = lambda digest: _MdCode(str(digest)[:12]) if digest else "—"
+    md["raw"] = _MdRaw
     return md
 
 

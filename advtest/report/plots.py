@@ -230,7 +230,7 @@ def _animated_car(poses: Sequence[Sequence[float]], indices: Sequence[int], hold
             f'</g></g>')
 
 
-def replay_svg(record: Any, *, caption: str, px_per_m: float = 11.0) -> str:
+def replay_svg(record: Any, *, caption: str, px_per_m: float = 14.0) -> str:
     """A self-playing top-down replay of one episode (SMIL-animated SVG).
 
     The lot (walls, slots, target, Ar_tgt, parked cars) is static; the victim (green) and the
@@ -241,7 +241,7 @@ def replay_svg(record: Any, *, caption: str, px_per_m: float = 11.0) -> str:
 
     Args:
         record: An ``EpisodeRecord`` with ``layout`` and ``trajectory``.
-        caption: Text under the animation.
+        caption: The animation's accessible label.
         px_per_m: Scale.
 
     Raises:
@@ -330,8 +330,8 @@ def replay_svg(record: Any, *, caption: str, px_per_m: float = 11.0) -> str:
                f'{_f(width)}" keyTimes="0;{(len(indices) - 1) / (len(indices) + hold - 1):.4f};1"'
                f' dur="{_f(dur)}s" repeatCount="indefinite"/></rect>')
     speed_text = f"{speedup:.1f}× speed" if speedup > 1.05 else "real time"
-    out.append(f'<text x="2" y="{_f(height + 18)}" fill="#555">{esc(caption)} · '
-               f'{duration:.1f} s episode, {speed_text}</text></svg>')
+    out.append(f'<text x="2" y="{_f(height + 18)}" fill="#555">episode {record.episode} · '
+               f'{duration:.1f} s, {speed_text}</text></svg>')
     return "".join(out)
 
 
