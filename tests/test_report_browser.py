@@ -37,17 +37,33 @@ window.addEventListener("error", function (e) { window.__errors.push("error: " +
 PROBE = """<script>
 (function () {
   function victimAt() {
+    // The animated value of each victim car's translation (SMIL animVal), in metres.
     return Array.prototype.map.call(document.querySelectorAll("svg.replay g.victim"),
-      function (g) { var m = g.getCTM(); return [m.e, m.f]; });
+      function (g) {
+        var list = g.transform.animVal;
+        if (!list.numberOfItems) { return null; }
+        var m = list.getItem(0).matrix;
+        return [m.e, m.f];
+      });
   }
   function visible(el) {
     if (!el) { return false; }
     var r = el.getBoundingClientRect();
     return r.width > 0 && r.height > 0;
   }
+  // Headless Chromium samples SMIL only when it renders a frame, so the probe seeks each
+  // replay's clock (which samples the animations at once) after checking that it runs.
+  function victimAtTime(t) {
+    document.querySelectorAll("svg.replay").forEach(function (svg) { svg.setCurrentTime(t); });
+    return victimAt();
+  }
   var start = null;
-  setTimeout(function () { start = victimAt(); }, 100);
+  var clock = null;
   setTimeout(function () {
+    clock = Array.prototype.map.call(document.querySelectorAll("svg.replay"),
+      function (svg) { return svg.getCurrentTime(); });
+    start = victimAtTime(0.2);
+    var later = victimAtTime(3.0);
     var gallery = document.getElementById("gallery-table");
     var filter = gallery.previousElementSibling;
     filter.value = "never moved";
@@ -65,9 +81,8 @@ PROBE = """<script>
       replayVisible: visible(document.querySelector("svg.replay")),
       animations: document.querySelectorAll("svg.replay animateTransform").length,
       start: start,
-      later: victimAt(),
-      clock: Array.prototype.map.call(document.querySelectorAll("svg.replay"),
-        function (svg) { return svg.getCurrentTime(); }),
+      later: later,
+      clock: clock,
       buttons: document.querySelectorAll("button.play").length,
       filteredRows: shown,
       sortableHeaders: document.querySelectorAll("th.sortable").length
@@ -128,10 +143,12 @@ def test_report_renders_in_chromium_without_errors(report, tmp_path):
     assert "hit adversary while moving" in probe["verdictText"]
     assert probe["taxonomyVisible"] and probe["taxonomyRows"] >= 3  # header + two causes
     assert probe["replays"] >= 2 and probe["replayVisible"] and probe["animations"] >= 4
-    # The animation runs: the replay clocks advanced and a victim car moved on screen.
+    # The animation runs (the replay clocks advanced) and moves the cars: a victim car is
+    # elsewhere 3 s into its replay than at 0.2 s.
     assert min(probe["clock"]) > 1.0, probe["clock"]
     assert len(probe["start"]) == probe["replays"]
-    assert any(a != b for a, b in zip(probe["start"], probe["later"], strict=True)), probe
+    assert any(a != b for a, b in zip(probe["start"], probe["later"], strict=True)), (
+        probe["start"], probe["later"], probe["clock"])
     assert probe["buttons"] == probe["replays"]
     assert probe["filteredRows"] == 8  # the eight never-moving timeouts
     assert probe["sortableHeaders"] > 10
