@@ -20,7 +20,7 @@ from advtest.report.analysis import (
     taxonomy,
     weakest_spots,
 )
-from advtest.report.build import rebuild_reports, write_reports
+from advtest.report.build import _facts, rebuild_reports, write_reports
 from advtest.report.plots import replay_svg
 
 DT = 0.1
@@ -200,8 +200,10 @@ def test_conditions_without_gates_say_so(tmp_path):
 def test_slimmed_records_are_reread_from_disk_for_causes_and_replays(tmp_path):
     base = make_record(0, success=False)
     full = []
-    for i in range(12):
-        if i < 6:
+    for i in range(16):
+        if i >= 12:
+            r = make_record(i)
+        elif i < 6:
             r = _with(base, victim=_still(2, 0, 300), termination="timeout", position_error=8)
         else:
             r = _with(base, victim=_drive(2, 8, 50), victim_hit="adversary")
@@ -213,6 +215,9 @@ def test_slimmed_records_are_reread_from_disk_for_causes_and_replays(tmp_path):
         s = copy.deepcopy(r)
         s.trajectory, s.layout = {}, {}
         slim.append(s)
+    facts = _facts(slim, tmp_path / "episodes.jsonl")
+    assert all("target row" in f.factors for f in facts)  # successes' layouts re-read too
+    assert [f.cause for f in facts][:6] == ["timeout_never_moved"] * 6
     write_reports(tmp_path, make_results({"zero-sum": slim}), {"zero-sum": slim})
     html = (tmp_path / "report.html").read_text()
     assert "timeout: never moved" in html and "hit adversary while moving" in html

@@ -25,7 +25,7 @@ import jinja2
 from markupsafe import Markup, escape
 
 import advtest
-from advtest.harness.records import EpisodeRecord, iter_records, read_records, replay_command
+from advtest.harness.records import EpisodeRecord, iter_records, read_records
 from advtest.metrics import compare, episode_values, summarize
 from advtest.report import analysis, plots
 
@@ -121,12 +121,6 @@ def _metric_text(metrics: Mapping[str, Any], key: str) -> tuple[str, str]:
 
 def _format_value(key: str, value: float) -> str:
     return _pct(value) if key in _RATE_KEYS else _num(value)
-
-
-def _format_delta(key: str, value: float) -> str:
-    if key in _RATE_KEYS:
-        return f"{100.0 * value:+.1f} pp"
-    return f"{value:+.2f}"
 
 
 def _format_p(p: float) -> str:
@@ -286,8 +280,8 @@ def _records_file(out_dir: Path | None, name: str, single: bool) -> Path | None:
 def _full_records(records: Sequence[EpisodeRecord], path: Path | None
                   ) -> Iterator[EpisodeRecord] | None:
     """The complete records from ``path`` when ``records`` were slimmed in memory."""
-    if all(r.trajectory or r.termination == "success" for r in records):
-        return None  # nothing slimmed that the taxonomy needs
+    if all(r.trajectory and r.layout for r in records):
+        return None  # nothing slimmed: causes need trajectories, factors layouts
     if path is None:
         return None
     wanted = {r.episode for r in records}

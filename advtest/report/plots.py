@@ -90,6 +90,15 @@ def forest_plot(rows: Sequence[tuple[str, float | None, Sequence[float] | None, 
 # --------------------------------------------------------------------------- stacked causes
 
 
+def _dark(colour: str) -> bool:
+    """Whether a ``#rrggbb`` colour is dark enough to need white text."""
+    try:
+        r, g, b = (int(colour[i:i + 2], 16) for i in (1, 3, 5))
+    except ValueError:
+        return False
+    return 0.299 * r + 0.587 * g + 0.114 * b < 140
+
+
 def stacked_causes(rows: Sequence[tuple[str, int, Sequence[tuple[str, str, str, int]]]],
                    *, title: str, width: int = 900) -> str:
     """Per condition, a bar of all its episodes split into success and each failure cause.
@@ -125,8 +134,9 @@ def stacked_causes(rows: Sequence[tuple[str, int, Sequence[tuple[str, str, str, 
                        f'fill="{esc(colour)}" data-cause="{esc(key)}"><title>{esc(name)}: '
                        f'{esc(label)} {count}/{n} ({100 * count / n:.1f}%)</title></rect>')
             if w > 34:
+                ink = "#fff" if _dark(colour) else "#111"
                 out.append(f'<text x="{_f(x + w / 2)}" y="{y + 15}" text-anchor="middle" '
-                           f'font-size="10" fill="#111">{100 * count / n:.0f}%</text>')
+                           f'font-size="10" fill="{ink}">{100 * count / n:.0f}%</text>')
             x += w
     y0 = top + row_h * len(rows) + 14
     for j, (_key, (label, colour)) in enumerate(legend.items()):
