@@ -156,12 +156,28 @@ def test_factor_breakdown_ranks_the_row_first_and_names_the_weak_spot():
     assert levels["south"].success.k == 0 and levels["north"].success.value == 1.0
     assert levels["south"].p_vs_rest < 1e-6
     widths = next(f for f in factors if f.name == "slot width (m)")
-    assert [lv.label for lv in widths.levels] == ["2.50–2.67", "2.67–2.83", "2.83–3.00"]
-    assert sum(lv.n for lv in widths.levels) == 40
+    # Ten widths, four episodes each: tertile bins labelled by their observed ranges.
+    assert [lv.label for lv in widths.levels] == ["2.50–2.61", "2.67–2.78", "2.83–3.00"]
+    assert [lv.n for lv in widths.levels] == [12, 12, 16]
     names = {f.name for f in factors}
     assert "aisle width (m)" not in names  # not drawn: constant in these records
-    spot_factor, spot = weakest_spots(factors)[0]
-    assert (spot_factor.name, spot.label) == ("target row", "south")
+    spot_factor, spot, significant = weakest_spots(factors)[0]
+    assert (spot_factor.name, spot.label, significant) == ("target row", "south", True)
+
+
+def test_weak_spots_of_small_noisy_levels_are_not_called_significant():
+    records = _south_row_fails(40)
+    for r in records:  # the row no longer matters: three scattered failures in 40
+        r.layout["target_slot"]["row"] = "north"
+        for adversary in r.layout["adversaries"]:
+            adversary["slot"]["row"] = "north"
+        r.success, r.termination = True, "success"
+    for r in records[:3]:
+        r.success, r.termination = False, "timeout"
+        r.layout["victim_start"]["heading_rad"] = 0.5
+    facts = [episode_facts(r) for r in records]
+    spots = weakest_spots(factor_breakdown(facts))
+    assert spots and not any(significant for _, _, significant in spots)
 
 
 def test_verdict_comes_first_with_gates_causes_and_weak_spot(tmp_path):

@@ -403,7 +403,7 @@ class Factor:
 
 #: A continuous factor with more distinct values than this is binned.
 MAX_LEVELS = 6
-#: Bins of a binned factor.
+#: Bins (of about equal counts) of a binned factor.
 BINS = 3
 #: Levels with fewer episodes take no part in a factor's spread.
 MIN_LEVEL_EPISODES = 5
@@ -420,16 +420,22 @@ def _levels(values: list[Any]) -> tuple[list[str], list[str]]:
     distinct = sorted(set(values), key=_level_key)
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in distinct)
     if numeric and len(distinct) > MAX_LEVELS:
-        lo, hi = float(min(distinct)), float(max(distinct))
-        width = (hi - lo) / BINS
-        digits = 2 if width < 1 else 1
+        # Tertiles of the observed values: bins of about equal counts (outliers cannot make
+        # a bin of a handful of episodes); labels give each bin's observed range.
+        ordered = sorted(float(v) for v in values)
+        cuts = [ordered[min(len(ordered) - 1, (len(ordered) * b) // BINS)] for b in range(1, BINS)]
 
         def bin_of(v: float) -> int:
-            return min(BINS - 1, int((v - lo) / width)) if width > 0 else 0
+            return sum(v >= c for c in cuts)
 
-        labels = [f"{lo + b * width:.{digits}f}–{lo + (b + 1) * width:.{digits}f}"
-                  for b in range(BINS)]
-        return [labels[bin_of(float(v))] for v in values], labels
+        members: dict[int, list[float]] = {}
+        for v in ordered:
+            members.setdefault(bin_of(v), []).append(v)
+        spread = ordered[-1] - ordered[0]
+        digits = 2 if spread < 3 else 1
+        labels = {b: f"{vs[0]:.{digits}f}–{vs[-1]:.{digits}f}" for b, vs in members.items()}
+        return ([labels[bin_of(float(v))] for v in values],
+                [labels[b] for b in sorted(labels)])
     fmt = [(f"{v:g}" if isinstance(v, float) else str(v)) for v in values]
     order = [(f"{v:g}" if isinstance(v, float) else str(v)) for v in distinct]
     return fmt, order
@@ -484,27 +490,37 @@ def _min_p(factor: Factor, *, worse_only: bool = False) -> float:
     return best
 
 
-def weakest_spots(factors: Sequence[Factor], limit: int = 3) -> list[tuple[Factor, FactorLevel]]:
-    """Factor levels whose success is lowest relative to the rest, significant ones first."""
-    candidates = []
+def weakest_spots(factors: Sequence[Factor], limit: int = 3
+                  ) -> list[tuple[Factor, FactorLevel, bool]]:
+    """Factor levels whose success is lowest against the rest of the condition.
+
+    A level is *significant* when its level-vs-rest p-value stays below 0.05 after a Bonferroni
+    correction over every level examined (levels with at least :data:`MIN_LEVEL_EPISODES`
+    episodes and as many outside them): with many factors, raw p-values would flag noise.
+
+    Returns:
+        Up to ``limit`` ``(factor, level, significant)``, one per factor, significant ones
+        first, then by success rate.
+    """
+    examined = []
     for factor in factors:
         n_all = sum(lv.n for lv in factor.levels)
         k_all = sum(lv.success.k for lv in factor.levels)
         for level in factor.levels:
             rest_n = n_all - level.n
-            if level.n < MIN_LEVEL_EPISODES or rest_n == 0:
+            if level.n < MIN_LEVEL_EPISODES or rest_n < MIN_LEVEL_EPISODES:
                 continue
-            if (level.success.value or 0.0) >= (k_all - level.success.k) / rest_n:
-                continue  # not weaker than the rest
-            candidates.append((factor, level))
-    candidates.sort(key=lambda fl: (fl[1].p_vs_rest >= 0.05, fl[1].success.value or 0.0,
-                                    fl[1].p_vs_rest))
+            weaker = (level.success.value or 0.0) < (k_all - level.success.k) / rest_n
+            examined.append((factor, level, weaker))
+    m = max(1, len(examined))
+    candidates = [(f, lv, lv.p_vs_rest * m < 0.05) for f, lv, weaker in examined if weaker]
+    candidates.sort(key=lambda c: (not c[2], c[1].success.value or 0.0, c[1].p_vs_rest))
     chosen, seen = [], set()
-    for factor, level in candidates:
+    for factor, level, significant in candidates:
         if factor.name in seen:
             continue
         seen.add(factor.name)
-        chosen.append((factor, level))
+        chosen.append((factor, level, significant))
         if len(chosen) == limit:
             break
     return chosen

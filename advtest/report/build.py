@@ -229,7 +229,8 @@ class _ConditionView:
     facts: list[analysis.EpisodeFacts] = field(default_factory=list)
     causes: list[analysis.CauseRow] = field(default_factory=list)
     factors: list[analysis.Factor] = field(default_factory=list)
-    weakest: list[tuple[analysis.Factor, analysis.FactorLevel]] = field(default_factory=list)
+    weakest: list[tuple[analysis.Factor, analysis.FactorLevel, bool]] = field(
+        default_factory=list)
     gates: list[analysis.GateResult] = field(default_factory=list)
     gates_note: str = ""
     verdict: str = "no gates"
@@ -748,8 +749,7 @@ def _verdict_rows(views: Sequence[_ConditionView]) -> list[dict[str, Any]]:
                 "share": f"{100 * c.share_of_failures:.0f}%",
                 "anchor": f"cause-{view.slug}-{c.key}"} for c in view.causes[:3]]
         weak = []
-        for factor, level in view.weakest:
-            sig = level.p_vs_rest < 0.05
+        for factor, level, sig in view.weakest:
             weak.append({"text": f"{factor.name} = {level.label}: {level.success.text()} "
                                  f"(n={level.n})", "significant": sig,
                          "p": _format_p(level.p_vs_rest)})

@@ -47,7 +47,7 @@ def forest_plot(rows: Sequence[tuple[str, float | None, Sequence[float] | None, 
         reference: A rate drawn as a dashed vertical line (e.g. the overall rate).
         width: Width in px.
     """
-    label_w, right_w, row_h, top = 190, 120, 22, 30
+    label_w, right_w, row_h, top = 190, 180, 22, 30
     plot_w = width - label_w - right_w
     height = top + row_h * len(rows) + 40
     out = [f'<svg class="plot forest" xmlns="http://www.w3.org/2000/svg" width="{width}" '
