@@ -191,7 +191,7 @@ def test_verdict_comes_first_with_gates_causes_and_weak_spot(tmp_path):
     first_screen = html.split('<h2 id="causes">')[0]
     assert '<h2 id="verdict">' in first_screen
     assert 'verdict-FAIL">FAIL' in first_screen  # nominal's success_rate >= 0.9 gate
-    assert "success_rate &gt;= 0.9: <strong>violated</strong>" in first_screen
+    assert "<code>success_rate &gt;= 0.9</code>: <strong>violated</strong>" in first_screen
     assert "target row = south: 0.0% [0.0, 16.1] (n=20)" in first_screen
     assert 'href="#cause-00-my-lot-hit_wall">hit a wall</a>: 20' in first_screen
     md = (tmp_path / "report.md").read_text()
@@ -207,7 +207,7 @@ def test_conditions_without_gates_say_so(tmp_path):
     html = (tmp_path / "report.html").read_text()
     verdict = html.split('<h2 id="causes">')[0]
     assert "no gates" in verdict
-    assert "has no expect: gates for adversary &#39;zero-sum&#39;" in verdict
+    assert "no expect: gates for adversary &#39;zero-sum&#39; in the scenario" in verdict
 
 
 # --------------------------------------------------------------------------- gallery, replays

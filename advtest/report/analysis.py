@@ -569,7 +569,7 @@ def evaluate_gates(scenario_path: str | None, adversary: str, records: Sequence[
         return [], f"scenario {scenario_path} not loadable here ({' '.join(str(exc).split())})"
     expectations = (spec.expect or {}).get(adversary) or ()  # type: ignore[call-overload]
     if not expectations:
-        return [], f"the scenario has no expect: gates for adversary {adversary!r}"
+        return [], f"no expect: gates for adversary {adversary!r} in the scenario"
     note = ""
     if records and spec.sha256 and records[0].scenario_sha256 not in ("", spec.sha256):
         note = "the scenario file changed since the run: gates are today's"
