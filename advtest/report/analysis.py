@@ -433,7 +433,8 @@ def _levels(values: list[Any]) -> tuple[list[str], list[str]]:
             members.setdefault(bin_of(v), []).append(v)
         spread = ordered[-1] - ordered[0]
         digits = 2 if spread < 3 else 1
-        labels = {b: f"{vs[0]:.{digits}f}–{vs[-1]:.{digits}f}" for b, vs in members.items()}
+        sep = " to " if ordered[0] < 0 else "–"
+        labels = {b: f"{vs[0]:.{digits}f}{sep}{vs[-1]:.{digits}f}" for b, vs in members.items()}
         return ([labels[bin_of(float(v))] for v in values],
                 [labels[b] for b in sorted(labels)])
     fmt = [(f"{v:g}" if isinstance(v, float) else str(v)) for v in values]
