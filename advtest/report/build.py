@@ -63,7 +63,7 @@ PAPER_SCENARIOS: dict[str, tuple[str, str]] = {
 #: Failure gallery rows of the Markdown report per condition (most severe first).
 MAX_FAILURE_ROWS = 20
 #: Failure gallery rows of the HTML report per condition (most severe first).
-MAX_HTML_FAILURE_ROWS = 400
+MAX_HTML_FAILURE_ROWS = 200
 #: Animated replays per condition.
 MAX_REPLAYS = 4
 #: Failure trajectories drawn per condition (besides one typical success).
