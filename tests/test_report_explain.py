@@ -71,6 +71,8 @@ def test_collisions_split_by_party_and_victim_motion():
     assert facts.impact_estimated and facts.impact_speed_m_s == pytest.approx(5 / 4.9, rel=0.05)
     assert facts.victim_speed_end_m_s == pytest.approx(0.0)
     assert episode_facts(wall).impact_speed_m_s == pytest.approx(6 / 4.9, rel=0.05)
+    assert facts.adversary_moved_m == pytest.approx(5.0)  # the adversary left its slot
+    assert episode_facts(wall).adversary_moved_m == 0.0  # a parked car
 
 
 def test_recorded_impact_speed_and_party_win_over_estimates():

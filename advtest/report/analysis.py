@@ -42,6 +42,8 @@ END_WINDOW_S = 20.0
 NEAR_ADVERSARY_M = 7.0
 #: A victim ending this close (m) to the target centre is "near the slot".
 NEAR_SLOT_M = 3.0
+#: An adversary that got this far (m) from its start left its slot.
+ADVERSARY_LEFT_M = 1.0
 
 #: Failure causes: key -> (short label, explanation). Order is the display order.
 CAUSES: dict[str, tuple[str, str]] = {
@@ -123,6 +125,8 @@ class EpisodeFacts:
         factors: Layout factors drawn for this episode, name -> value (str or float).
         replay: The command that replays this episode.
         fault: The policy fault's description, if any.
+        adversary_moved_m: The largest distance any adversary got from its start (None without
+            adversary trajectories): an adversary that never leaves its slot is a parked car.
     """
 
     episode: int
@@ -144,6 +148,7 @@ class EpisodeFacts:
     factors: dict[str, Any] = field(default_factory=dict)
     replay: str = ""
     fault: str | None = None
+    adversary_moved_m: float | None = None
 
 
 def _poses(path: Any) -> list[tuple[float, float, float]]:
@@ -315,7 +320,9 @@ def episode_facts(record: EpisodeRecord) -> EpisodeFacts:
         min_distance_av_m=record.min_distance_av_m, adversary_contact=contact,
         victim_collision=collision, position_error_m=float(record.position_error_m),
         alignment_error_deg=float(record.alignment_error_deg), factors=_factors(record),
-        replay=replay_command(record), fault=record.fault)
+        replay=replay_command(record), fault=record.fault,
+        adversary_moved_m=max((max(math.dist(p[:2], path[0][:2]) for p in path)
+                               for path in adversaries if path), default=None))
 
 
 # --------------------------------------------------------------------------- aggregates

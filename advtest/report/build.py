@@ -238,6 +238,7 @@ class _ConditionView:
     collision: analysis.Rate = field(default_factory=lambda: analysis.Rate(0, 0))
     contact: analysis.Rate = field(default_factory=lambda: analysis.Rate(0, 0))
     timeout: analysis.Rate = field(default_factory=lambda: analysis.Rate(0, 0))
+    adversary_left: analysis.Rate = field(default_factory=lambda: analysis.Rate(0, 0))
     impact_mean: str = "—"
     impact_max: str = "—"
     impact_estimated: bool = False
@@ -403,6 +404,9 @@ def _explain(view: _ConditionView, records: Sequence[EpisodeRecord], path: Path 
     view.collision = analysis.Rate(sum(f.victim_collision for f in facts), n)
     view.contact = analysis.Rate(sum(f.adversary_contact for f in facts), n)
     view.timeout = analysis.Rate(sum(f.termination == "timeout" for f in facts), n)
+    moved = [f.adversary_moved_m for f in facts if f.adversary_moved_m is not None]
+    view.adversary_left = analysis.Rate(sum(m >= analysis.ADVERSARY_LEFT_M for m in moved),
+                                        len(moved))
     view.causes = analysis.taxonomy(facts)
     view.factors = analysis.factor_breakdown(facts)
     view.weakest = analysis.weakest_spots(view.factors)
@@ -809,6 +813,7 @@ def _context(
         "max_failure_rows": MAX_FAILURE_ROWS,
         "max_html_failure_rows": MAX_HTML_FAILURE_ROWS,
         "stopped_m_s": analysis.STOPPED_M_S,
+        "adversary_left_m": analysis.ADVERSARY_LEFT_M,
     }
 
 
