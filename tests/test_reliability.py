@@ -353,7 +353,8 @@ def test_yaml_text_is_escaped_in_the_html_report(tmp_path: Path) -> None:
                 workers=1, backend="local", out=out, resume=False, address=None,
                 progress=False)
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert "<script" not in html.lower()
+    # The report's own inline script (sorting, filtering) is the only script on the page.
+    assert "<script>alert" not in html.lower() and html.lower().count("<script") == 1
     assert "<img" not in html.lower()
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "<script" not in md.lower()
