@@ -378,7 +378,8 @@ def test_report_figure_file_names_are_sanitised(tmp_path: Path) -> None:
         assert all(c.isalnum() or c in "-_." for c in path.name), path.name
         assert len(path.name) < 80
     html = (out / "report.html").read_text(encoding="utf-8")
-    assert "<script>" not in html
+    # The condition named <script> is escaped; the one raw tag is the report's own script.
+    assert html.count("<script>") == 1 and "&lt;script&gt;" in html
 
 
 # --------------------------------------------------------------------------- soak (bounded)
