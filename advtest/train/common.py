@@ -75,5 +75,24 @@ def learn_remaining(model: Any, total_steps: int, done0: int, callback: Any,
     remaining = int(total_steps) - done0
     if remaining <= 0:
         return False
-    model.learn(remaining, callback=callback, progress_bar=progress, reset_num_timesteps=False)
+    from advtest.progress import is_terminal, progress_bar
+
+    callbacks = list(callback) if isinstance(callback, list | tuple) else [callback]
+    tty = progress and is_terminal()
+    if progress and not tty:
+        # Not a terminal (CI, a log file): plain lines every 10% or 30 s, no carriage returns.
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        bar = progress_bar(remaining, desc="training", unit="steps")
+
+        class PlainLines(BaseCallback):
+            def _on_step(self) -> bool:
+                bar.update(self.training_env.num_envs)
+                return True
+
+            def _on_training_end(self) -> None:
+                bar.close()
+
+        callbacks.append(PlainLines())
+    model.learn(remaining, callback=callbacks, progress_bar=tty, reset_num_timesteps=False)
     return True

@@ -144,7 +144,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     """
     import torch
     from stable_baselines3 import PPO
-    from tqdm.auto import tqdm
+    from advtest.progress import progress_bar
 
     from advtest.harness.seeding import episode_seed
     from advtest.train.victim import Condition, Dataset, behaviour_clone, collect
@@ -188,7 +188,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
         demo = r == 0 and int(d["demo_episodes"]) > 0
         n = int(d["demo_episodes"] if demo else d["episodes"])
         seeds = [episode_seed(seed + 10 + r, i) for i in range(n)]
-        bar = tqdm(total=n, desc=f"dagger round {r}", disable=not progress)
+        bar = progress_bar(n, desc=f"dagger round {r}", disable=not progress)
         more, steps = collect(teacher, None if demo else model, conditions, seeds, noise, rng,
                               float(d.get("gamma", 0.99)), bar)
         bar.close()

@@ -289,7 +289,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
-    from tqdm.auto import tqdm
+    from advtest.progress import progress_bar
 
     from advtest.agents.scripted import ScriptedParker
     from advtest.envs.parking import ParkingEnv
@@ -323,7 +323,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         noise = np.asarray(bc["action_noise"], dtype=np.float32)
         data = Dataset()
         seeds = [episode_seed(seed + 1, i) for i in range(bc["demo_episodes"])]
-        bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
+        bar = progress_bar(len(seeds), desc="demonstrations", disable=not progress)
         demo, steps = collect(expert, None, Condition(factory), seeds, noise, rng, gamma, bar)
         bar.close()
         data.extend(demo)
@@ -335,7 +335,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         print(f"bc: {stats} success {result.success_rate:.3f} {result.by_alignment}", flush=True)
         for round_index in range(bc["dagger_rounds"]):
             seeds = [episode_seed(seed + 2 + round_index, i) for i in range(bc["dagger_episodes"])]
-            bar = tqdm(total=len(seeds), desc=f"dagger {round_index + 1}", disable=not progress)
+            bar = progress_bar(len(seeds), desc=f"dagger {round_index + 1}", disable=not progress)
             more, steps = collect(expert, model, Condition(factory), seeds, noise, rng, gamma, bar)
             bar.close()
             data.extend(more)
