@@ -144,9 +144,9 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     """
     import torch
     from stable_baselines3 import PPO
-    from advtest.progress import progress_bar
 
     from advtest.harness.seeding import episode_seed
+    from advtest.progress import progress_bar
     from advtest.train.victim import Condition, Dataset, behaviour_clone, collect
 
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))

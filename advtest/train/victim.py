@@ -289,11 +289,11 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
-    from advtest.progress import progress_bar
 
     from advtest.agents.scripted import ScriptedParker
     from advtest.envs.parking import ParkingEnv
     from advtest.envs.scenarios import layout_factory
+    from advtest.progress import progress_bar
 
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
