@@ -17,8 +17,9 @@ The ``safe`` reward follows the paper: it continues from the zero-sum adversary 
 victim and scenario (trained first, or taken from the cache).
 
 Elsewhere, the adversary spelling ``trained:zero-sum`` / ``trained:safe`` (``advtest run``,
-``advtest study``, ``expect:`` sections, the pytest fixture) means "an adversary trained against
-the victim under test in this scenario", resolved here.
+``expect:`` sections, the pytest fixture) means "an adversary trained against the victim under
+test in this scenario", resolved here. ``ADVTEST_ATTACK_CONFIG`` and ``ADVTEST_ATTACK_STEPS`` set
+the training config and budget where no argument can be passed (pytest gates, CI).
 """
 
 from __future__ import annotations
@@ -152,6 +153,12 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
     """
     if reward not in REWARDS:
         raise ValueError(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
+    # Budget overrides for callers that cannot pass arguments (pytest gates, CI): a config
+    # file and/or a step count from the environment.
+    if config is None and os.environ.get("ADVTEST_ATTACK_CONFIG"):
+        config = Path(os.environ["ADVTEST_ATTACK_CONFIG"])
+    if steps is None and os.environ.get("ADVTEST_ATTACK_STEPS"):
+        steps = int(os.environ["ADVTEST_ATTACK_STEPS"])
     from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
 

@@ -477,7 +477,16 @@ class AdvtestSession:
             from advtest.scenario.errors import ScenarioError
 
             raise ScenarioError.single("no such scenario file", file=str(path))
-        adversary_label = self._resolve_victim(adversary)
+        from advtest.attack import attack, parse_trained
+
+        reward = parse_trained(str(adversary))
+        if reward is not None:
+            # An adversary trained against this victim in this scenario: trained on the first
+            # request (cached under ADVTEST_CACHE / ~/.cache/advtest), reused afterwards.
+            adversary_label = str(attack(str(path), victim_label, reward, progress=False,
+                                         log=lambda *_: None).path)
+        else:
+            adversary_label = self._resolve_victim(adversary)
         spec = RunSpec(self._display_path(path), victim_label, adversary_label, n, run_seed)
         key = (path.resolve(), hashlib.sha256(path.read_bytes()).hexdigest(),
                victim_label, _file_sha(victim_label), adversary_label,

@@ -38,36 +38,6 @@ policies:
         pipeline)'
     training: imitation (BC + DAgger) then PPO fine-tuning
     algorithm: PPO
-  adversary_zero_sum_stage1.zip:
-    sha256: e8b9893103ce121df2bc93dcb3370bb69bf69fdefb474285a720d22a97da7165
-    algorithm: PPO
-    advtest_version: 0.1.0
-    stable_baselines3: 2.9.2
-    torch: 2.13.0+cpu
-    commit: c46ff1369bd1d3cafdd68ca40ae15460edf4badc-dirty
-    created: '2026-12-13T21:04:32+00:00'
-    role: adversary
-    reward: zero-sum
-    env_id: advtest/AdversarialParking-v0
-    config: configs/adversary_zero_sum.yaml
-    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml
-      --out policies/adversary_zero_sum_stage1.zip
-    victim: victim
-    scenario: adjacent_exit
-    env_steps: 800000
-    init: null
-    wall_time_s: 602.4
-    curve: reports/training/adversary_zero_sum_stage1_curve.csv
-    net_arch:
-    - 128
-    - 128
-    eval_500:
-      victim_success: 0.43
-      victim_collision_rate: 0.524
-      collisions_all: 0.904
-      collisions_env: 0.38
-      block_time_steps: 12.568
-      timeout_rate: 0.0
   adversary_zero_sum.zip:
     sha256: e07c499891771ec19388e65445a34b77e2a1cc17f8348f3a696ee1c4a18ca947
     algorithm: PPO
@@ -97,36 +67,6 @@ policies:
       collisions_all: 1.988
       collisions_env: 1.218
       block_time_steps: 31.406
-      timeout_rate: 0.0
-  adversary_safe_scratch.zip:
-    sha256: d71ca101f154e75ce24fec44d36fdd137acda2564e9ce891e168cc8d8f683420
-    algorithm: PPO
-    advtest_version: 0.1.0
-    stable_baselines3: 2.9.2
-    torch: 2.13.0+cpu
-    commit: c46ff1369bd1d3cafdd68ca40ae15460edf4badc-dirty
-    created: '2026-12-13T21:09:49+00:00'
-    role: adversary
-    reward: safe
-    env_id: advtest/AdversarialParking-v0
-    config: configs/adversary_safe_scratch.yaml
-    command: advtest train adversary --reward safe --config configs/adversary_safe_scratch.yaml
-      --out policies/adversary_safe_scratch.zip
-    victim: victim
-    scenario: adjacent_exit
-    env_steps: 600000
-    init: null
-    wall_time_s: 1106.1
-    curve: reports/training/adversary_safe_scratch_curve.csv
-    net_arch:
-    - 128
-    - 128
-    eval_500:
-      victim_success: 0.988
-      victim_collision_rate: 0.004
-      collisions_all: 0.004
-      collisions_env: 0.0
-      block_time_steps: 0.0
       timeout_rate: 0.0
   adversary_safe.zip:
     sha256: 3dc31b046f0f8b4618960c0652c8d42afed428d79772ac9c3a90220a1b30394e

@@ -12,6 +12,7 @@ from advtest import attack as attack_mod
 from advtest.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
+pytest_plugins = ["pytester"]
 
 TINY = {
     "seed": 3, "vec_env": "batched", "n_envs": 4, "net_arch": [16, 16],
@@ -76,3 +77,23 @@ def test_attack_command_prints_the_path(tmp_path, tiny_config, capsys):
     assert code == 0
     out = capsys.readouterr().out
     assert "adversary.zip" in out and "trained" in out
+
+
+def test_an_expect_section_with_a_trained_adversary_trains_once_then_reuses(
+        pytester, tmp_path, tiny_config, monkeypatch):
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ADVTEST_CACHE", str(cache))
+    monkeypatch.setenv("ADVTEST_ATTACK_CONFIG", str(tiny_config))
+    scenario = yaml.safe_load((ROOT / "scenarios" / "adjacent_exit.yaml").read_text())
+    scenario["expect"] = {"trained:zero-sum": [
+        {"metric": "policy_fault_rate", "op": "<=", "value": 0.5}]}
+    pytester.makefile(".yaml", attacked=yaml.safe_dump(scenario))
+    args = ("--advtest-victim", "scripted", "--advtest-episodes", "4", "-p", "no:randomly")
+    first = pytester.runpytest_subprocess(*args)
+    first.assert_outcomes(passed=1)
+    [zip_path] = list(cache.rglob("adversary.zip"))
+    stamp = zip_path.stat().st_mtime_ns
+    second = pytester.runpytest_subprocess(*args)
+    second.assert_outcomes(passed=1)
+    assert list(cache.rglob("adversary.zip")) == [zip_path]
+    assert zip_path.stat().st_mtime_ns == stamp  # reused, not retrained

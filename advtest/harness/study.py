@@ -20,6 +20,7 @@ from advtest.harness.runner import RunOutcome
 STUDY_CONDITIONS: dict[str, tuple[str, str]] = {
     "training": ("nominal", "none"),
     "random": ("adjacent_exit", "random"),
+    "scripted-exit": ("adjacent_exit", "scripted-exit"),
     "zero-sum": ("adjacent_exit", "zero-sum"),
     "safe": ("adjacent_exit", "safe"),
 }
@@ -32,6 +33,7 @@ ABLATION_CONDITIONS: dict[str, tuple[str, str]] = {
 HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
     "hardened-training": ("nominal", "none"),
     "hardened-random": ("adjacent_exit", "random"),
+    "hardened-scripted-exit": ("adjacent_exit", "scripted-exit"),
     "hardened-zero-sum": ("adjacent_exit", "zero-sum"),
     "hardened-safe": ("adjacent_exit", "safe"),
 }

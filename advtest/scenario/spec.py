@@ -13,6 +13,7 @@ extremes of every distribution; they raise ``ScenarioError`` (not a pydantic
 from __future__ import annotations
 
 import math
+import typing
 from typing import TYPE_CHECKING, Annotated, Literal
 
 from pydantic import (
@@ -59,7 +60,7 @@ AdversaryKind = Literal["none", "random", "scripted-exit", "zero-sum", "safe",
 
 def _check_expect_key(value: object) -> str:
     """An ``expect`` key: an adversary kind or a path to an adversary ``.zip``/``.onnx``."""
-    kinds = ("none", "random", "zero-sum", "safe")
+    kinds = typing.get_args(AdversaryKind)
     if isinstance(value, str) and (value in kinds or (
             value.endswith((".zip", ".onnx")) and 4 < len(value) <= 1024
             and value.isprintable())):
