@@ -1,18 +1,19 @@
 policies:
   victim.zip:
-    sha256: 127fa9abbc0dea0d10407b64fd5a6555e2e61ce3a78276175045acfe60615f70
+    sha256: ddfa5bdf63f111503e472733d559d73cd8728bec85c62422030fc7efa9f99d36
+    algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 57d2d3120d0b7a036697bfe1e8f585943efd3390
+    commit: 75dae523ab63ef8b2e649db9e70e7ed9f3ab135e
     env_version: 1
-    created: '2026-12-16T03:14:06+00:00'
+    created: '2026-12-16T03:38:07+00:00'
     role: victim
     env_id: advtest/Parking-v1
     config: configs/victim.yaml
     command: advtest train victim --config configs/victim.yaml --out policies/victim.zip
-    env_steps: 465213
-    wall_time_s: 939.1
+    env_steps: 464156
+    wall_time_s: 964.3
     curve: reports/training/victim_curve.csv
     eval_nominal_1000:
       episodes: 1000
@@ -20,7 +21,7 @@ policies:
       by_alignment:
         front: 0.994475138121547
         rear: 1.0
-      alignment_error_deg: 1.1053190176246612
+      alignment_error_deg: 1.8523018378239433
       reverse_changes: 0.457
       terminations:
         success: 997
@@ -28,16 +29,13 @@ policies:
     net_arch:
     - 256
     - 256
+    training: imitation (BC + DAgger) then PPO fine-tuning
     method:
       imitation: behaviour cloning on 600 noisy demonstrations of the scripted parker,
         then 2 DAgger rounds of 300 episodes
       ppo_fine_tuning_steps_run: 200000
-      ppo_steps_in_kept_weights: 200000
-      kept_checkpoint: 'ppo after 200000 PPO steps (the evaluation with the highest
-        success; rule: best of the periodic evaluations, fixed in configs/victim.yaml''s
-        pipeline)'
-    training: imitation (BC + DAgger) then PPO fine-tuning
-    algorithm: PPO
+      ppo_steps_in_kept_weights: 100000
+      kept_checkpoint: ppo after 100000 PPO steps
   adversary_zero_sum.zip:
     sha256: e07c499891771ec19388e65445a34b77e2a1cc17f8348f3a696ee1c4a18ca947
     algorithm: PPO
