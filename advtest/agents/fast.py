@@ -39,7 +39,8 @@ class NumpyMlpPolicy:
             policy.pi_features_extractor, FlattenExtractor
         ):
             return None
-        if getattr(policy, "squash_output", False) or getattr(policy, "use_sde", False):
+        # gSDE only changes the exploration noise: the deterministic action is the same mean.
+        if getattr(policy, "squash_output", False):
             return None
         layers: list[tuple[np.ndarray, np.ndarray, Any]] = []
         pending: tuple[np.ndarray, np.ndarray] | None = None

@@ -64,6 +64,26 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     }
 
 
+def plain_copy(model: Any, arch: list[int], log_std: float) -> Any:
+    """A plain (no gSDE) PPO with ``model``'s networks: the same deterministic action."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from advtest.envs.spaces_only import dummy_env
+
+    plain = PPO("MlpPolicy", dummy_env(model.observation_space, model.action_space),
+                policy_kwargs={"net_arch": dict(pi=arch, vf=arch), "log_std_init": log_std},
+                device="cpu")
+    state = {k: v for k, v in model.policy.state_dict().items() if k != "log_std"}
+    missing, unexpected = plain.policy.load_state_dict(state, strict=False)
+    if unexpected or [k for k in missing if k != "log_std"]:
+        raise RuntimeError(f"cannot copy the policy: missing {missing}, unexpected {unexpected}")
+    with torch.no_grad():
+        plain.policy.log_std.fill_(log_std)
+    plain.num_timesteps = model.num_timesteps
+    return plain
+
+
 def co_policy_sync() -> Any:
     """An SB3 callback that shares the learner's weights with adversaries 1..n after each rollout.
 
@@ -172,7 +192,9 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
         print(f"{reward} {done}: {result}", flush=True)
-        if select is not None and result["collisions_env"] <= float(select["max_collisions_env"]):
+        bound = (select or {}).get("max_collisions_env")
+        bound = float("inf") if bound is None else float(bound)
+        if select is not None and result["collisions_env"] <= bound:
             best = state.get("selected")
             if best is None or result["victim_success"] < best["victim_success"]:
                 model.save(str(work / "selected.zip"))
@@ -192,9 +214,16 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         # collisions with parked cars and walls per episode, the one with the lowest victim
         # success (the strongest attack that stays inside the safety bound).
         model = PPO.load(str(work / "selected.zip"), device="cpu")
+        bound = select.get("max_collisions_env")
         kept = {"env_steps": int(state["selected"]["env_steps"]),
-                "rule": f"lowest victim success among evaluations with collisions_env <= "
-                        f"{select['max_collisions_env']}"}
+                "rule": "lowest victim success among the periodic evaluations"
+                        + ("" if bound is None else f" with collisions_env <= {bound}")}
+    if getattr(model.policy, "use_sde", False):
+        # gSDE shapes exploration only; ship the deterministic policy as a plain MLP PPO zip
+        # (same mean action), loadable from its weights alone.
+        model = plain_copy(model, arch, float(p["log_std_init"]))
+        kept["exploration"] = f"gSDE (sde_sample_freq {p.get('sde_sample_freq', -1)}); " \
+                              "shipped as the plain deterministic MLP"
     model.save(str(out))
     final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)
     return {

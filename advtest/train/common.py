@@ -12,12 +12,18 @@ from advtest.envs.spaces_only import dummy_env  # noqa: E402,F401 - re-exported 
 
 #: The PPO settings read from a config's ``ppo`` section (SB3 constructor / load overrides).
 PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
-            "clip_range", "ent_coef")
+            "clip_range", "ent_coef", "use_sde", "sde_sample_freq")
 
 
 def ppo_hyperparameters(ppo_section: dict[str, Any]) -> dict[str, Any]:
-    """The SB3 PPO keyword arguments of a config's ``ppo`` section (KeyError names a gap)."""
-    return {key: ppo_section[key] for key in PPO_KEYS}
+    """The SB3 PPO keyword arguments of a config's ``ppo`` section (KeyError names a gap).
+
+    ``use_sde`` and ``sde_sample_freq`` (generalised state-dependent exploration: noise that
+    stays consistent for ``sde_sample_freq`` steps) are optional.
+    """
+    optional = ("use_sde", "sde_sample_freq")
+    return {key: ppo_section[key] for key in PPO_KEYS
+            if key not in optional or key in ppo_section}
 
 
 class RunState(dict):  # type: ignore[type-arg]
