@@ -129,15 +129,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived (``kill PID``, ``Popen.terminate()``, systemd): unwind as for Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``advtest`` console script."""
     args = build_parser().parse_args(argv)
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return _dispatch(args)
-    except KeyboardInterrupt:
-        print("advtest: interrupted; records written so far are complete (use --resume)",
+    except KeyboardInterrupt as exc:
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"advtest: {what}; records written so far are complete (use --resume)",
               file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
@@ -153,6 +168,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 1
         raise
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -174,24 +192,29 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}")
         return 0
     if args.command == "run":
+        from advtest.harness.runner import out_lock
         from advtest.harness.study import run_command
 
-        results = run_command(
-            args.scenario, victim=args.victim, adversary=args.adversary, episodes=args.episodes,
-            seed=args.seed, workers=args.workers or _workers_default(), backend=args.backend,
-            out=args.out, resume=args.resume, address=args.address, episode=args.episode,
-            progress=not args.no_progress)
+        with out_lock(args.out):  # reports included: a second run into --out fails at once
+            results = run_command(
+                args.scenario, victim=args.victim, adversary=args.adversary,
+                episodes=args.episodes, seed=args.seed,
+                workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
+                resume=args.resume, address=args.address, episode=args.episode,
+                progress=not args.no_progress)
         if args.episode is None:
             _print_summary(results, args.out)
         return 0
     if args.command == "study":
+        from advtest.harness.runner import out_lock
         from advtest.harness.study import study_command
 
-        study_results = study_command(
-            victim=args.victim, episodes=args.episodes, seed=args.seed,
-            workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
-            resume=args.resume, address=args.address, progress=not args.no_progress,
-            notes=args.notes)
+        with out_lock(args.out):
+            study_results = study_command(
+                victim=args.victim, episodes=args.episodes, seed=args.seed,
+                workers=args.workers or _workers_default(), backend=args.backend,
+                out=args.out, resume=args.resume, address=args.address,
+                progress=not args.no_progress, notes=args.notes)
         if study_results is None:
             return 1
         _print_summary(study_results, args.out)

@@ -11,10 +11,14 @@ only what is missing.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import signal
+import socket
+import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -24,8 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from advtest.harness.records import EpisodeRecord, iter_records
+from advtest.harness.records import EpisodeRecord, RecordError, iter_records
 from advtest.harness.seeding import episode_seed
+from advtest.scenario.spec import MAX_EPISODE_STEPS
 
 #: Episodes per lockstep chunk: the unit of work and of determinism.
 CHUNK = 16
@@ -80,6 +85,9 @@ def load_run_policies(spec: RunSpec, predictors: Predictors | None = None) -> _P
     from advtest.envs.parking import action_space, victim_observation_space
 
     given = dict(predictors or {})
+    for role, name in (("victim", spec.victim), ("adversary", spec.adversary)):
+        if name not in given:
+            _check_policy_path(role, name)
     if spec.victim in given:
         victim_predictor, victim_sha = given[spec.victim], None
     else:
@@ -97,6 +105,25 @@ def load_run_policies(spec: RunSpec, predictors: Predictors | None = None) -> _P
     return _Policies(victim_predictor, adversary, victim_sha, adversary_sha)
 
 
+def _check_policy_path(role: str, name: str) -> None:
+    """Refuse a policy path that is not a regular file before anything opens it.
+
+    ``open()`` of a FIFO blocks until a writer appears, and a device never ends: both would
+    hang the loader. Kinds (``victim``, ``random``, ...) are not paths and pass.
+    """
+    from advtest.agents.policies import PolicyError
+    from advtest.fileio import NotRegularFileError, check_regular
+
+    if not name.endswith(".zip"):
+        return
+    try:
+        check_regular(name)
+    except NotRegularFileError as exc:
+        raise PolicyError(f"--{role} {exc}") from None
+    except OSError:
+        return  # missing or unreadable: the loader says which, with its own message
+
+
 def _init_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
     import torch
 
@@ -109,11 +136,51 @@ def _init_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
     _WORKER["policies"] = load_run_policies(spec, predictors)
 
 
-def _init_pool_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
+def _init_pool_worker(spec: RunSpec, predictors: Predictors | None = None,
+                      parent_pid: int | None = None) -> None:
     # Ctrl-C reaches the whole process group: the parent handles it (saved prefix, exit 130);
     # a worker interrupted in its task queue would print a traceback of its own.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # The parent may have a SIGTERM handler of its own (the CLI's); a worker just dies.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     _init_worker(spec, predictors)
+
+
+#: Seconds between checks of the parent-watch thread (where prctl is not available).
+PARENT_POLL_S = 0.5
+
+
+def die_with_parent(parent_pid: int) -> str:
+    """Make this process exit when ``parent_pid`` (its parent) dies, however it dies.
+
+    On Linux the kernel delivers SIGKILL on the parent's death (``prctl(PR_SET_PDEATHSIG)``),
+    so even a SIGKILLed parent leaves no orphan; elsewhere a daemon thread polls the parent
+    pid. Returns the mechanism used (``prctl`` or ``thread``).
+    """
+    mechanism = "thread"
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            pr_set_pdeathsig = 1
+            if libc.prctl(pr_set_pdeathsig, int(signal.SIGKILL), 0, 0, 0) == 0:
+                mechanism = "prctl"
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the death signal was armed
+        os._exit(1)
+    if mechanism == "thread":
+        def watch() -> None:
+            while True:
+                time.sleep(PARENT_POLL_S)
+                if os.getppid() != parent_pid:
+                    os._exit(1)
+
+        threading.Thread(target=watch, name="advtest-parent-watch", daemon=True).start()
+    return mechanism
 
 
 def play_chunk(start: int, spec: RunSpec | None = None,
@@ -136,18 +203,103 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
 
     stop = min(start + CHUNK, spec.episodes)
     seeds = {i: episode_seed(spec.seed, i) for i in range(start, stop)}
-    jobs = ((i, sample_layout(scenario, seeds[i])) for i in range(start, stop))
+
+    def bounded(i: int) -> tuple[int, Any]:
+        layout = sample_layout(scenario, seeds[i])
+        check_episode_steps(layout.episode.max_steps)
+        return i, layout
+
+    jobs = (bounded(i) for i in range(start, stop))
     rngs: dict[int, np.random.Generator] = {}
     adversary = policies.adversary
     if isinstance(adversary, EpisodeRandom):
         adversary = _RandomByEpisode(rngs)
+    victim = guard_predictor(policies.victim, "victim")
+    adversary = None if adversary is None else guard_predictor(adversary, "adversary")
     records = {}
-    for finished in play_lockstep(jobs, policies.victim, adversary, batch=CHUNK,
+    for finished in play_lockstep(jobs, victim, adversary, batch=CHUNK,
                                   on_reset=lambda key, layout: rngs.__setitem__(
                                       key, np.random.default_rng(seeds[key] ^ 0x5EED))):
-        records[finished.key] = record_from_match(finished.match, finished.key, seeds[finished.key],
+        match = finished.match
+        if match.termination == "policy_fault":
+            # A guard that replaced a failed call by NaN rows knows the real cause; the faults
+            # of this step are yielded before the next policy call, so the guard still holds it.
+            for guard in (victim, adversary):
+                described = getattr(match, "fault_description", None) or ""
+                if guard is not None and guard.error and described.startswith(guard.who):
+                    match.fault_description = guard.error
+                    break
+        records[finished.key] = record_from_match(match, finished.key, seeds[finished.key],
                                                   spec, scenario.sha256 or "")
     return [asdict(records[i]) for i in sorted(records)]
+
+
+def check_episode_steps(max_steps: int) -> None:
+    """Refuse an episode longer than ``MAX_EPISODE_STEPS`` control steps (RunError)."""
+    if not 0 <= max_steps <= MAX_EPISODE_STEPS:
+        raise RunError(f"an episode of {max_steps} control steps is longer than the "
+                       f"{MAX_EPISODE_STEPS} allowed (episode.timeout x episode.control_hz)")
+
+
+class GuardedPredictor:
+    """A predictor whose failures become policy faults of the batch instead of a crash.
+
+    A call that raises, returns None or something that is not ``(actions, state)``, or a
+    batch of the wrong size gives NaN rows (which the lockstep loop records as a policy fault
+    of each episode of the batch) and keeps a one-line description in ``error`` until the
+    next call. Healthy calls pass through unchanged.
+    """
+
+    def __init__(self, inner: Any, who: str) -> None:
+        self.inner, self.who = inner, who
+        self.error: str | None = None
+
+    def _checked(self, call: Callable[[], Any], rows: int) -> np.ndarray:
+        self.error = None
+        try:
+            result = call()
+        except Exception as exc:  # noqa: BLE001 - any failure of user code is a policy fault
+            return self._fail(rows, f"raised {type(exc).__name__}: {' '.join(str(exc).split())}")
+        try:
+            actions = np.asarray(result, dtype=np.float32)
+        except (TypeError, ValueError) as exc:
+            return self._fail(rows, f"returned actions that are not numbers ({exc})")
+        if result is None or actions.size == 0 or actions.size % rows:
+            return self._fail(rows, f"returned {'None' if result is None else actions.shape} "
+                                    f"for a batch of {rows} observations")
+        return actions.reshape(rows, -1)
+
+    def _fail(self, rows: int, what: str) -> np.ndarray:
+        self.error = f"{self.who} policy {what}"[:300]
+        return np.full((rows, 4), np.nan, dtype=np.float32)
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """The inner policy's actions for a batch, or NaN rows if it failed."""
+        def call() -> Any:
+            result = self.inner.predict(observation, deterministic=deterministic)
+            if not (isinstance(result, tuple) and len(result) == 2):
+                raise TypeError(f"predict returned {type(result).__name__}, expected "
+                                "(actions, state)")
+            return result[0]
+
+        return self._checked(call, len(observation)), None
+
+
+class _GuardedForKeys(GuardedPredictor):
+    """``GuardedPredictor`` of a ``predict_for(keys)`` agent (per-episode random streams)."""
+
+    def predict_for(self, keys: list[int]) -> np.ndarray:
+        """The inner agent's actions for these episodes, or NaN rows if it failed."""
+        return self._checked(lambda: self.inner.predict_for(keys), len(keys))
+
+
+def guard_predictor(predictor: Any, who: str) -> GuardedPredictor:
+    """``predictor`` wrapped so that its failures are recorded policy faults."""
+    if isinstance(predictor, GuardedPredictor):
+        return predictor
+    cls = _GuardedForKeys if hasattr(predictor, "predict_for") else GuardedPredictor
+    return cls(predictor, who)
 
 
 class _RandomByEpisode:
@@ -197,9 +349,37 @@ def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,
         block_time_steps=tally.block_time_steps,
         min_distance_av_m=min_distance,
         fault=getattr(match, "fault_description", None),
-        trajectory=match.trajectory(),
+        trajectory=bounded_trajectory(match.trajectory()),
         layout=match.layout.to_dict(),
     )
+
+
+#: Most poses per vehicle a record keeps (plus the final one); matches ``Match``'s decimation.
+MAX_RECORD_POSES = 300
+
+
+def bounded_trajectory(trajectory: dict[str, Any],
+                       max_poses: int = MAX_RECORD_POSES) -> dict[str, Any]:
+    """``trajectory`` with at most ``max_poses + 1`` poses per vehicle (the last one kept).
+
+    ``Match.trajectory()`` decimates already; this bounds every record the runner writes
+    whatever the match gives, by keeping every k-th pose (``dt_s`` scaled by k).
+    """
+    paths = [trajectory.get("victim") or [], *(trajectory.get("adversaries") or [])]
+    longest = max((len(p) for p in paths), default=0)
+    if longest <= max_poses + 1:
+        return trajectory
+    stride = math.ceil((longest - 1) / max_poses)
+
+    def thin(path: list[Any]) -> list[Any]:
+        kept = path[::stride]
+        if path and (len(path) - 1) % stride:
+            kept.append(path[-1])
+        return kept
+
+    return {**trajectory, "dt_s": trajectory.get("dt_s", 0.0) * stride,
+            "victim": thin(trajectory.get("victim") or []),
+            "adversaries": [thin(p) for p in trajectory.get("adversaries") or []]}
 
 
 @dataclass
@@ -219,17 +399,144 @@ class RunOutcome:
 def _existing_prefix(path: Path, spec: RunSpec, scenario_sha: str) -> list[EpisodeRecord]:
     """Complete records already in ``path`` (index prefix), checked against the spec."""
     records = []
-    for i, record in enumerate(iter_records(path)):
-        if record.episode != i:
-            break
-        if (record.run_seed, record.scenario_sha256, record.victim, record.adversary) != (
-            spec.seed, scenario_sha, spec.victim, spec.adversary
-        ):
-            raise RunError(
-                f"{path}: cannot resume: its records come from another run (seed, scenario, "
-                "victim or adversary differ); use another --out or drop --resume")
-        records.append(record)
-    return records[: spec.episodes]
+    try:
+        for i, record in enumerate(iter_records(path)):
+            if record.episode != i:
+                break
+            if (record.run_seed, record.scenario_sha256, record.victim, record.adversary) != (
+                spec.seed, scenario_sha, spec.victim, spec.adversary
+            ):
+                raise RunError(
+                    f"{path}: cannot resume: its records come from another run (seed, "
+                    "scenario, victim or adversary differ); use another --out or drop --resume")
+            records.append(record)
+    except RecordError as exc:
+        raise RunError(f"cannot resume: {exc}; fix or remove that line, or drop --resume"
+                       ) from None
+    if len(records) > spec.episodes:
+        raise RunError(
+            f"{path}: cannot resume: it holds {len(records)} episodes, more than --episodes "
+            f"{spec.episodes}; give --episodes {len(records)}, or another --out")
+    return records
+
+
+#: The file in ``--out`` that names a run's inputs, so that ``--resume`` can refuse others.
+RUN_FILE = "run.json"
+#: The lock file in ``--out``, held for the whole run.
+LOCK_FILE = ".advtest.lock"
+
+
+def run_inputs(spec: RunSpec, scenario_sha: str, policies: _Policies) -> dict[str, Any]:
+    """What determines a run's records: written to ``run.json``, compared on ``--resume``."""
+    return {
+        "scenario": spec.scenario,
+        "scenario_sha256": scenario_sha,
+        "victim": spec.victim,
+        "victim_sha256": policies.victim_sha256,
+        "adversary": spec.adversary,
+        "adversary_sha256": policies.adversary_sha256,
+        "seed": spec.seed,
+        "episodes": spec.episodes,
+    }
+
+
+_WHAT = {
+    "scenario_sha256": "the scenario file's content (sha256)",
+    "victim_sha256": "the victim policy's content (sha256)",
+    "adversary_sha256": "the adversary policy's content (sha256)",
+    "victim": "the victim",
+    "adversary": "the adversary",
+    "seed": "the seed (--seed)",
+    "episodes": "the episode count (--episodes)",
+}
+
+
+def _short(value: Any) -> str:
+    text = str(value)
+    is_sha = len(text) == 64 and all(c in "0123456789abcdef" for c in text)
+    return f"{text[:12]}..." if is_sha else text
+
+
+def resume_changes(before: Mapping[str, Any], now: Mapping[str, Any]) -> list[str]:
+    """What differs between a run's recorded inputs and this one's, one phrase per input."""
+    changes = []
+    for key in ("scenario_sha256", "victim_sha256", "adversary_sha256", "victim", "adversary",
+                "seed", "episodes"):
+        if before.get(key) != now.get(key):
+            changes.append(f"{_WHAT[key]} changed ({_short(before.get(key))} -> "
+                           f"{_short(now.get(key))})")
+    return changes
+
+
+def _read_run_file(path: Path) -> dict[str, Any] | None:
+    from advtest.fileio import read_regular_text
+
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(read_regular_text(path))
+    except (OSError, ValueError) as exc:
+        raise RunError(f"{path}: cannot resume: unreadable run file ({exc})") from None
+    if not isinstance(data, dict):
+        raise RunError(f"{path}: cannot resume: not a run file (expected a JSON object)")
+    return data
+
+
+def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+_LOCKS: dict[str, tuple[int, int]] = {}
+
+
+@contextlib.contextmanager
+def out_lock(out: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the output folder ``out`` (created if missing).
+
+    A second run into the same folder, from any process, fails at once with a RunError that
+    names the folder (and the pid holding it) instead of interleaving its records. Re-entrant
+    within one process (``advtest run`` locks the folder, then ``execute`` locks it again).
+    The lock is ``flock`` on ``out/.advtest.lock``; the kernel drops it when the holder dies.
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        key = str(out.resolve())
+        held = _LOCKS.get(key)
+        if held is None:
+            fd = os.open(out / LOCK_FILE, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0),
+                         0o644)
+    except OSError as exc:
+        raise RunError(f"{out}: cannot write results: {exc.strerror or exc}") from None
+    if held is not None:  # this process holds it already
+        _LOCKS[key] = (held[0], held[1] + 1)
+        try:
+            yield
+        finally:
+            fd, depth = _LOCKS[key]
+            _LOCKS[key] = (fd, depth - 1)
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+        os.close(fd)
+        raise RunError(f"{out}: another advtest run (pid {holder}) is writing into this "
+                       "folder; wait for it to end or use another --out") from None
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _LOCKS[key] = (fd, 1)
+        yield
+    finally:
+        _LOCKS.pop(key, None)
+        os.close(fd)  # releases the flock
 
 
 def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local",
@@ -239,21 +546,46 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
 
     ``predictors`` maps a victim or adversary name of ``spec`` to a predictor object used
     instead of loading that policy (it must be picklable for worker processes or Ray).
+    The folder is locked for the whole run (see ``out_lock``); ``out/run.json`` records the
+    run's inputs, and ``resume`` refuses to continue a run whose inputs differ.
     """
+    with out_lock(out):
+        return _execute(spec, out, workers=workers, backend=backend, resume=resume,
+                        address=address, progress=progress, label=label, predictors=predictors)
+
+
+def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bool,
+             address: str | None, progress: bool, label: str | None,
+             predictors: Predictors | None) -> RunOutcome:
     from tqdm.auto import tqdm
 
+    from advtest.fileio import NotRegularFileError, check_regular
     from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
 
     scenario = load_scenario(resolve_scenario(spec.scenario))  # ScenarioError: located, clean
+    check_episode_steps(scenario.episode.to_settings().max_steps)
     policies = load_run_policies(spec, predictors)  # PolicyError before any episode runs
     scenario_sha = scenario.sha256 or ""
+    inputs = run_inputs(spec, scenario_sha, policies)
+    path = out / "episodes.jsonl"
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        path = out / "episodes.jsonl"
-        done: list[EpisodeRecord] = []
-        if resume and path.exists():
-            done = _existing_prefix(path, spec, scenario_sha)
+        check_regular(path)
+    except NotRegularFileError as exc:
+        raise RunError(f"cannot write results: {exc}") from None
+    except OSError:
+        pass  # missing (or a dangling link): written below
+    done: list[EpisodeRecord] = []
+    if resume and path.exists():
+        before = _read_run_file(out / RUN_FILE)
+        if before is not None:
+            changes = resume_changes(before, inputs)
+            if changes:
+                raise RunError(f"{out}: cannot resume: {'; '.join(changes)}; resume with the "
+                               "run's own inputs, or use another --out")
+        done = _existing_prefix(path, spec, scenario_sha)
+    try:
+        _write_json_atomic(out / RUN_FILE, inputs)
         # Rewrite the verified prefix (drops a torn last line or a partial tail).
         with path.open("w", encoding="utf-8") as handle:
             for record in done:
@@ -327,7 +659,7 @@ def _chunk_results(spec: RunSpec, chunks: list[int], workers: int, backend: str,
     yield from _ordered(
         lambda pool, start: pool.submit(play_chunk, start),
         ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
-                            initargs=(spec, predictors)),
+                            initargs=(spec, predictors, os.getpid())),
         chunks, workers, spec.episodes)
 
 
@@ -361,8 +693,78 @@ def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
             while next_index < len(chunks) and chunks[next_index] in results:
                 yield results.pop(chunks[next_index])
                 next_index += 1
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM, a failed worker, the consumer gone): the chunks in
+        # flight are lost anyway, so stop the workers now rather than after their chunk.
+        _stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM every live worker process of ``pool`` (they exit at once: default handler)."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            if process.is_alive():
+                process.terminate()
+
+
+#: Seconds to wait for a TCP connection to a Ray cluster's address before giving up.
+RAY_CONNECT_TIMEOUT_S = 10.0
+#: The address a local Ray instance binds to: loopback only, never an external interface.
+RAY_LOCAL_NODE_IP = "127.0.0.1"
+
+
+def _one_line(exc: BaseException, limit: int = 240) -> str:
+    """``Type: first line of the message``, for errors whose text holds remote tracebacks."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    first = lines[0] if lines else ""
+    return f"{type(exc).__name__}: {first}"[:limit]
+
+
+def _check_reachable(address: str, timeout_s: float) -> None:
+    """RunError unless a TCP connection to ``host:port`` opens within ``timeout_s``."""
+    target = address.split("://", 1)[-1]
+    if target in ("auto", "local") or ":" not in target:
+        return  # Ray resolves these itself
+    host, _, port_text = target.rpartition(":")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise RunError(f"Ray address {address!r} is not host:port") from None
+    try:
+        with socket.create_connection((host.strip("[]"), port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        why = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise RunError(f"cannot reach the Ray cluster at {address} ({why} within "
+                       f"{timeout_s:g} s); is it running?") from None
+
+
+def ray_init(address: str | None, workers: int, *,
+             connect_timeout_s: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """Connect to a Ray cluster (``address`` or ``RAY_ADDRESS``) or start a local one.
+
+    A local instance is pinned to ``127.0.0.1``. Every failure is one RunError line.
+    """
+    import ray
+
+    if ray.is_initialized():
+        return
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    try:
+        if address:
+            _check_reachable(address, connect_timeout_s)
+            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+        else:
+            ray.init(num_cpus=max(1, workers), ignore_reinit_error=True, log_to_driver=False,
+                     include_dashboard=False, _node_ip_address=RAY_LOCAL_NODE_IP)
+    except RunError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - Ray raises many types; the user needs one line
+        where = f"the Ray cluster at {address}" if address else "a local Ray instance"
+        raise RunError(f"cannot start or reach {where}: {_one_line(exc)}") from None
 
 
 def _ray_results(spec: RunSpec, chunks: list[int], address: str | None, workers: int,
@@ -371,16 +773,27 @@ def _ray_results(spec: RunSpec, chunks: list[int], address: str | None, workers:
         import ray
     except ImportError:
         raise RunError('the ray backend needs Ray: pip install "advtest[ray]"') from None
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-        else:
-            ray.init(num_cpus=max(1, workers), ignore_reinit_error=True, log_to_driver=False,
-                     include_dashboard=False)
-    remote = ray.remote(num_cpus=1)(play_chunk)
-    refs = {start: remote.remote(start, spec, predictors) for start in chunks}
+    ray_init(address, workers)
+    try:
+        remote = ray.remote(num_cpus=1)(play_chunk)
+        refs = {start: remote.remote(start, spec, predictors) for start in chunks}
+    except Exception as exc:  # noqa: BLE001 - e.g. an unpicklable predictor
+        raise RunError(f"cannot submit the run to Ray: {_one_line(exc)}") from None
     for start in chunks:
-        yield ray.get(refs[start])
+        try:
+            result = ray.get(refs[start])
+        except Exception as exc:  # noqa: BLE001 - task error, crashed worker, lost raylet
+            cause = getattr(exc, "cause", None)
+            if isinstance(cause, RunError | RecordError):
+                raise RunError(str(cause)) from None
+            for ref in refs.values():
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise RunError(
+                f"Ray failed while playing episodes {start}.."
+                f"{min(start + CHUNK, spec.episodes) - 1} ({_one_line(exc)}); the records "
+                f"before episode {start} are saved, rerun with --resume") from None
+        yield result
 
 
 def default_workers() -> int:

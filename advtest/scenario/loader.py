@@ -25,6 +25,7 @@ from typing import Any, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from advtest.fileio import NotRegularFileError, read_regular_bytes
 from advtest.scenario.errors import Problem, ScenarioError, format_path
 from advtest.scenario.spec import ScenarioSpec
 
@@ -340,12 +341,15 @@ def load_scenario(path: str | Path) -> ScenarioSpec:
     try:
         if path.is_dir():
             raise ScenarioError.single("is a folder, not a scenario file", file=str(path))
-        with path.open("rb") as handle:
-            raw = handle.read(MAX_BYTES + 1)
+        # Regular files only, opened without blocking: a FIFO would wait for a writer forever.
+        raw = read_regular_bytes(path, MAX_BYTES + 1)
     except FileNotFoundError:
         raise ScenarioError.single("no such file", file=str(path)) from None
+    except NotRegularFileError as exc:
+        raise ScenarioError.single(str(exc).split(": ", 1)[-1], file=str(path)) from None
     except OSError as exc:
-        raise ScenarioError.single(f"cannot read: {exc.strerror}", file=str(path)) from None
+        raise ScenarioError.single(f"cannot read: {exc.strerror or exc}",
+                                   file=str(path)) from None
     return load_scenario_text(raw, str(path), source_path=path)
 
 

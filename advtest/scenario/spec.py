@@ -72,6 +72,10 @@ MetricName = Literal[
 ]
 AdversaryKind = Literal["none", "random", "zero-sum", "safe"]
 
+#: Most control steps one episode may take (``episode.timeout * episode.control_hz``); the
+#: runner enforces it again on every layout it plays.
+MAX_EPISODE_STEPS = 100_000
+
 Float = Annotated[float, BeforeValidator(check_float)]
 PositiveFloat = Annotated[float, BeforeValidator(check_float), Field(gt=0)]
 NonNegativeFloat = Annotated[float, BeforeValidator(check_float), Field(ge=0)]
@@ -211,6 +215,16 @@ class EpisodeSpec(_Model):
     physics_substeps: Int = Field(
         default=2, ge=1, le=100, description="Physics steps per control step."
     )
+
+    @model_validator(mode="after")
+    def _bounded_steps(self) -> EpisodeSpec:
+        # Every pose and every step costs time and memory: an episode must end in bounded work.
+        steps = self.timeout * self.control_hz
+        if not steps <= MAX_EPISODE_STEPS:
+            raise ValueError(
+                f"timeout x control_hz = {steps:.6g} control steps per episode; at most "
+                f"{MAX_EPISODE_STEPS} are allowed (lower timeout or control_hz)")
+        return self
 
     def to_settings(self) -> EpisodeSettings:
         """The layout's episode settings."""
