@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -133,22 +134,44 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM arrived (``kill PID``, ``Popen.terminate()``, systemd): unwind as for Ctrl-C."""
 
 
+_SIGTERM_HANDLED = threading.Event()  # set once main() has caught the Terminated
+_SIGTERM_SEEN = threading.Event()
+
+
 def _on_sigterm(signum: int, frame: object) -> None:
+    if _SIGTERM_HANDLED.is_set():
+        return  # already unwinding
+    if not _SIGTERM_SEEN.is_set():
+        _SIGTERM_SEEN.set()
+        # The exception can be swallowed where Python ignores errors (an at-fork hook, a
+        # __del__): deliver the signal again until main() has caught it.
+        threading.Thread(target=_redeliver_sigterm, name="advtest-sigterm", daemon=True).start()
     raise Terminated
+
+
+def _redeliver_sigterm() -> None:
+    import _thread
+    import signal
+
+    while not _SIGTERM_HANDLED.wait(1.0):
+        _thread.interrupt_main(signal.SIGTERM)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``advtest`` console script."""
     args = build_parser().parse_args(argv)
     import signal
-    import threading
 
-    if threading.current_thread() is threading.main_thread():
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
         # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
+        _SIGTERM_HANDLED.clear()
+        _SIGTERM_SEEN.clear()
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return _dispatch(args)
     except KeyboardInterrupt as exc:
+        _SIGTERM_HANDLED.set()
         what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
         print(f"advtest: {what}; records written so far are complete (use --resume)",
               file=sys.stderr)
@@ -169,7 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         raise
     finally:
-        if threading.current_thread() is threading.main_thread():
+        if main_thread:
+            _SIGTERM_HANDLED.set()
             signal.signal(signal.SIGTERM, previous)
 
 

@@ -717,20 +717,21 @@ def check_baseline(result: Result, name: str, request: pytest.FixtureRequest, *,
 
 def _scenario_shaped(path: Path) -> bool:
     """A YAML file whose top level is a mapping with ``expect`` and a scenario key."""
+    from advtest.fileio import read_regular_bytes
+
     try:
-        if path.stat().st_size > 1_000_000:
-            return False
-        text = path.read_text(encoding="utf-8", errors="replace")
+        # Regular files only, never blocking (a FIFO named *.yaml would hang the collection).
+        raw = read_regular_bytes(path, 1_000_001)
     except OSError:
         return False
-    if not re.search(r"^expect\s*:", text, re.MULTILINE):
+    if len(raw) > 1_000_000:
         return False
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        # A scenario with a YAML error: collect it so that the located error is reported.
-        return bool(re.search(r"^(target|lot)\s*:", text, re.MULTILINE))
-    return isinstance(data, dict) and "expect" in data and ("target" in data or "lot" in data)
+    text = raw.decode("utf-8", errors="replace")
+    # Top-level keys by their lines, not by parsing: the file is not trusted yet (a 100k-deep
+    # or 500k-item YAML aborted the whole collection, or took seconds, in yaml.safe_load);
+    # the scenario loader, bounded, gives any problem as this file's collection error.
+    return bool(re.search(r"^expect\s*:", text, re.MULTILINE)
+                and re.search(r"^(target|lot)\s*:", text, re.MULTILINE))
 
 
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:
@@ -754,6 +755,10 @@ class ScenarioFile(pytest.File):
             spec = load_scenario(self.path)
         except ScenarioError as exc:
             raise self.CollectError(f"invalid scenario with an expect section:\n{exc}") from None
+        except Exception as exc:  # noqa: BLE001 - any loader failure is this file's error
+            detail = " ".join(str(exc).split())[:200]
+            raise self.CollectError(f"invalid scenario with an expect section:\n{self.path}: "
+                                    f"cannot load ({type(exc).__name__}: {detail})") from None
         for kind, expectations in (spec.expect or {}).items():
             yield AdversaryGroup.from_parent(self, name=kind, kind=kind,
                                              expectations=tuple(expectations))

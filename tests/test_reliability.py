@@ -11,7 +11,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -217,56 +216,8 @@ def test_killed_worker_is_a_run_error_and_resume_completes_it(short: Path,
 
 
 # --------------------------------------------------------------------------- Ctrl-C
-
-
-def _default_sigint() -> None:
-    # As in a terminal: a test process started in the background by a non-interactive shell
-    # has SIGINT ignored, and a child would inherit that and never see the Ctrl-C.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _advtest(*args: str, **kwargs: Any) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "advtest.cli", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True, preexec_fn=_default_sigint, **kwargs)
-
-
-@pytest.mark.parametrize("workers", [1, 2])
-def test_ctrl_c_leaves_a_consistent_prefix_and_resume_completes(tmp_path: Path,
-                                                                workers: int) -> None:
-    scenario = _short_scenario(tmp_path, timeout_s=6)
-    out = tmp_path / "run"
-    episodes = 40 * CHUNK  # far more than can finish before the interrupt
-    args = ["run", str(scenario), "--victim", "scripted", "--adversary", "random",
-            "--episodes", str(episodes), "--seed", "4", "--workers", str(workers),
-            "--out", str(out), "--no-progress"]
-    proc = _advtest(*args)
-    records = out / "episodes.jsonl"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None:
-        if records.exists() and records.stat().st_size > 0:
-            break
-        time.sleep(0.1)
-    assert proc.poll() is None, proc.communicate()
-    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr + stdout, stderr
-    assert "interrupted" in stderr
-    lines = _lines(records)
-    assert 0 < len(lines) < episodes
-    assert [json.loads(line)["episode"] for line in lines] == list(range(len(lines)))
-
-    # Resume the interrupted run, in process, with a smaller total to keep the test short.
-    k = len(lines)
-    total = k + 3
-    resumed = execute(RunSpec(str(scenario), "scripted", "random", total, seed=4), out,
-                      resume=True, workers=1, progress=False)
-    assert resumed.resumed_from == k
-    fresh = execute(RunSpec(str(scenario), "scripted", "random", total, seed=4),
-                    tmp_path / "fresh", workers=1, progress=False)
-    assert _lines(records) == _lines(tmp_path / "fresh" / "episodes.jsonl")
-    assert len(fresh.records) == total
+# Ctrl-C, SIGTERM and SIGKILL at several kill points, each resumed to identical records:
+# tests/test_reliability_faults.py (the fault-injection matrix).
 
 
 # --------------------------------------------------------------------------- unwritable --out

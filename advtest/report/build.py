@@ -136,9 +136,9 @@ def _md_text(value: str) -> str:
 
 
 def _md_code(value: str) -> str:
-    text = " ".join(str(value).split()).replace("|", "\\|")
-    fence = "``" if "`" in text else "`"
-    return f"{fence} {text} {fence}" if fence == "``" else f"`{text}`"
+    from advtest.textsafe import code_span
+
+    return code_span(value)  # a fence its content cannot close, pipes escaped for tables
 
 
 def _md_finalize(value: Any) -> str:

@@ -38,12 +38,30 @@ class Problem:
         return f"{where}: {self.message}"
 
 
+#: Most problems an error shows (``str()``); the rest are counted on one last line.
+MAX_SHOWN_PROBLEMS = 20
+
+
 class ScenarioError(Exception):
-    """An invalid scenario; ``problems`` lists every fault found, ``str()`` one per line."""
+    """An invalid scenario; ``problems`` lists every fault found, ``str()`` one per line.
+
+    ``str()`` shows the first ``MAX_SHOWN_PROBLEMS`` problems and then one line counting the
+    others (a file of 100k unknown keys printed 100k lines).
+    """
 
     def __init__(self, problems: Iterable[Problem]) -> None:
         self.problems: list[Problem] = list(problems)
-        super().__init__("\n".join(str(p) for p in self.problems))
+        super().__init__(self._text())
+
+    def _text(self) -> str:
+        shown = [str(p) for p in self.problems[:MAX_SHOWN_PROBLEMS]]
+        hidden = len(self.problems) - len(shown)
+        if hidden > 0:
+            first = self.problems[0]
+            where = first.file or "<scenario>"
+            shown.append(f"{where}: ... and {hidden} more problems not shown "
+                         f"({len(self.problems)} in all)")
+        return "\n".join(shown)
 
     @classmethod
     def single(
@@ -67,4 +85,4 @@ class ScenarioError(Exception):
         return ScenarioError(problems)
 
     def __str__(self) -> str:
-        return "\n".join(str(p) for p in self.problems)
+        return self._text()

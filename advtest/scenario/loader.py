@@ -35,6 +35,10 @@ MAX_DEPTH = 32
 #: Largest scenario file accepted, bytes.
 MAX_BYTES = 1 << 20
 
+#: Most YAML nodes (mapping keys, values, list items) accepted: the shipped scenarios have
+#: about a hundred; a 1 MB list of 500k items would take seconds and hundreds of MB to build.
+MAX_NODES = 20_000
+
 SCENARIO_SUFFIXES = (".yaml", ".yml")
 
 
@@ -64,6 +68,7 @@ class _LocatingLoader(yaml.SafeLoader):
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self._depth = 0
+        self._nodes = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: D102
         if self.check_event(yaml.AliasEvent):
@@ -72,6 +77,11 @@ class _LocatingLoader(yaml.SafeLoader):
                 "YAML aliases (*name) are not allowed in scenarios; write the value out",
                 event.start_mark.line + 1,
             )
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
+            raise _YamlProblem(
+                f"more than {MAX_NODES} YAML values (keys, items, scalars); a scenario needs "
+                "far fewer", self.peek_event().start_mark.line + 1)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
