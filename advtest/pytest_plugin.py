@@ -718,13 +718,13 @@ def check_baseline(result: Result, name: str, request: pytest.FixtureRequest, *,
 def _scenario_shaped(path: Path) -> bool:
     """A YAML file whose top level is a mapping with ``expect`` and a scenario key."""
     from advtest.fileio import read_regular_bytes
+    from advtest.scenario.loader import MAX_BYTES
 
     try:
-        # Regular files only, never blocking (a FIFO named *.yaml would hang the collection).
-        raw = read_regular_bytes(path, 1_000_001)
+        # Regular files only, never blocking (a FIFO named *.yaml would hang the collection);
+        # the head only: a larger file with a scenario's keys is collected and refused.
+        raw = read_regular_bytes(path, MAX_BYTES)
     except OSError:
-        return False
-    if len(raw) > 1_000_000:
         return False
     text = raw.decode("utf-8", errors="replace")
     # Top-level keys by their lines, not by parsing: the file is not trusted yet (a 100k-deep

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
-from advtest.harness.runner import RunSpec, execute
+from advtest.harness.runner import RunError, RunSpec, execute, ray_init
 from advtest.paths import shipped_scenario
 
 ray = pytest.importorskip("ray")
@@ -14,10 +15,49 @@ ray = pytest.importorskip("ray")
 
 @pytest.fixture(scope="module")
 def local_ray():
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             ignore_reinit_error=True)
+    # The runner's own start: pinned to loopback, never the machine's external interface.
+    ray_init(None, 2)
     yield
     ray.shutdown()
+
+
+def test_local_ray_listens_on_loopback_only(local_ray) -> None:
+    addresses = {node["NodeManagerAddress"] for node in ray.nodes() if node["Alive"]}
+    assert addresses == {"127.0.0.1"}
+    assert ray.get_runtime_context().gcs_address.startswith("127.0.0.1:")
+    psutil = pytest.importorskip("psutil")
+    listening = set()
+    for process in psutil.Process().children(recursive=True):
+        try:
+            connections = process.net_connections(kind="inet")
+        except (psutil.NoSuchProcess, psutil.AccessDenied):
+            continue
+        listening |= {c.laddr.ip for c in connections if c.status == psutil.CONN_LISTEN}
+    assert listening, "no listening Ray sockets found"
+    assert listening <= {"127.0.0.1", "::ffff:127.0.0.1"}, listening
+
+
+class CrashingVictim:
+    """Kills the Ray worker process that plays it (never the test process)."""
+
+    def __init__(self, parent_pid: int) -> None:
+        self.parent_pid = parent_pid
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if os.getpid() != self.parent_pid:
+            os._exit(1)
+        raise AssertionError("played in the test process")
+
+
+def test_a_crashing_ray_worker_is_one_line(local_ray, tmp_path: Path) -> None:
+    spec = RunSpec(str(shipped_scenario("adjacent_exit")), "crash", "none", episodes=2)
+    with pytest.raises(RunError) as info:
+        execute(spec, tmp_path, backend="ray", workers=2, progress=False,
+                predictors={"crash": CrashingVictim(os.getpid())})
+    message = str(info.value)
+    assert "\n" not in message and len(message) < 400, message
+    assert message.startswith("Ray failed while playing episodes 0..1 (")
+    assert "rerun with --resume" in message
 
 
 def test_ray_and_local_records_are_identical(local_ray, tmp_path: Path) -> None:

@@ -23,6 +23,7 @@ few seconds.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -139,8 +140,12 @@ def test_fault_matrix(scenario: Path, reference: bytes, tmp_path: Path, point: s
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     # No worker outlives the main process, whatever the signal.
-    assert _wait_for(lambda: not any(_alive(pid) for pid in workers_seen), 15), (
-        f"orphaned workers: {[p for p in workers_seen if _alive(p)]}")
+    orphans_gone = _wait_for(lambda: not any(_alive(pid) for pid in workers_seen), 15)
+    orphans = [pid for pid in workers_seen if _alive(pid)]
+    for pid in orphans:  # do not leave them to the machine when this fails
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+    assert orphans_gone, f"orphaned workers: {orphans}"
     if sig == signal.SIGKILL:
         assert proc.returncode == -signal.SIGKILL
     else:

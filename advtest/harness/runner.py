@@ -742,6 +742,34 @@ def _check_reachable(address: str, timeout_s: float) -> None:
                        f"{timeout_s:g} s); is it running?") from None
 
 
+@contextlib.contextmanager
+def _ray_loopback() -> Iterator[None]:
+    """Make a local Ray start keep ``127.0.0.1`` (its servers then listen on loopback only).
+
+    On Linux Ray replaces a loopback node address by the machine's external one unless
+    "clusters" are disabled (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``, read at import as
+    ``ray_constants.ENABLE_RAY_CLUSTER``); both are set for the start, then restored. The
+    GCS, raylet and workers started meanwhile inherit the setting.
+    """
+    from ray._private import ray_constants
+
+    name = getattr(ray_constants, "ENABLE_RAY_CLUSTERS_ENV_VAR",
+                   "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER")
+    before_env = os.environ.get(name)
+    before_flag = getattr(ray_constants, "ENABLE_RAY_CLUSTER", None)
+    os.environ[name] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        yield
+    finally:
+        if before_env is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = before_env
+        if before_flag is not None:
+            ray_constants.ENABLE_RAY_CLUSTER = before_flag
+
+
 def ray_init(address: str | None, workers: int, *,
              connect_timeout_s: float = RAY_CONNECT_TIMEOUT_S) -> None:
     """Connect to a Ray cluster (``address`` or ``RAY_ADDRESS``) or start a local one.
@@ -758,8 +786,10 @@ def ray_init(address: str | None, workers: int, *,
             _check_reachable(address, connect_timeout_s)
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
         else:
-            ray.init(num_cpus=max(1, workers), ignore_reinit_error=True, log_to_driver=False,
-                     include_dashboard=False, _node_ip_address=RAY_LOCAL_NODE_IP)
+            with _ray_loopback():
+                ray.init(num_cpus=max(1, workers), ignore_reinit_error=True,
+                         log_to_driver=False, include_dashboard=False,
+                         _node_ip_address=RAY_LOCAL_NODE_IP)
     except RunError:
         raise
     except Exception as exc:  # noqa: BLE001 - Ray raises many types; the user needs one line

@@ -1,0 +1,3 @@
+name: bin
+target: !!binary aGVsbG8=
+when: !!timestamp not-a-date

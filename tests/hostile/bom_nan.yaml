@@ -1,0 +1,3 @@
+﻿name: bom
+target: {index: 3}
+lot: {slot_width: .nan}

@@ -1,0 +1,3 @@
+name: dup
+target: {index: 3}
+target: {index: 4}

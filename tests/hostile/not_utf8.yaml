@@ -1,0 +1,3 @@
+name: x
+target: {index: 3}
+ÿş garbage

@@ -1,0 +1,2 @@
+name: ../../etc/passwd
+target: {index: 3}
