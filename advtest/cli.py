@@ -233,6 +233,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         from advtest.harness.runner import out_lock
         from advtest.harness.study import study_command
 
+        if args.notes is not None:
+            from advtest.fileio import check_regular
+
+            check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
         with out_lock(args.out):
             study_results = study_command(
                 victim=args.victim, episodes=args.episodes, seed=args.seed,

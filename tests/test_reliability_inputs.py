@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from test_reliability import _short_scenario
 
 from advtest.harness import runner
@@ -101,6 +103,26 @@ def test_records_keep_a_bounded_number_of_poses() -> None:
     assert bounded["adversaries"][1] == [poses[0], poses[9]]  # first and last kept
     short_one = {"dt_s": 0.1, "victim": poses[:50], "adversaries": []}
     assert runner.bounded_trajectory(short_one) is short_one
+
+
+@settings(max_examples=100)
+@given(st.integers(1, 3000), st.integers(2, 40))
+def test_pose_decimator_bounds_memory_and_keeps_even_spacing(n: int, max_poses: int) -> None:
+    from advtest.harness.records import PoseDecimator
+
+    decimator = PoseDecimator(max_poses)
+    for i in range(n):
+        decimator.append(i)
+        assert len(decimator._kept) <= max_poses  # bounded while the episode runs
+    poses = decimator.poses()
+    assert poses[0] == 0 and poses[-1] == n - 1
+    assert len(poses) <= max_poses + 1
+    body = poses[:-1] if (n - 1) % decimator.stride else poses
+    assert body == list(range(0, n, decimator.stride))
+    if n <= max_poses:
+        assert poses == list(range(n))
+    else:
+        assert len(poses) >= max_poses // 2
 
 
 # --------------------------------------------------------------------------- F3: FIFOs
