@@ -202,6 +202,26 @@ def test_a_second_run_into_a_locked_out_fails_at_once(short: Path, tmp_path: Pat
     assert len(read_records(out / "episodes.jsonl")) == 2
 
 
+def test_the_lock_is_released_even_if_a_forked_worker_outlives_the_run(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    ready, started = os.pipe()
+    with out_lock(out):
+        child = os.fork()  # as a pool worker is forked while the run holds the lock
+        if child == 0:
+            os.write(started, b"x")  # (fork hooks have run by now)
+            time.sleep(5)
+            os._exit(0)
+        os.read(ready, 1)
+    os.close(ready)
+    os.close(started)
+    try:
+        with out_lock(out):  # the child still lives: its copy of the lock fd must be closed
+            pass
+    finally:
+        os.kill(child, 9)
+        os.waitpid(child, 0)
+
+
 def test_two_concurrent_runs_never_mix_records(short: Path, tmp_path: Path) -> None:
     import signal
 

@@ -491,6 +491,22 @@ def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
 _LOCKS: dict[str, tuple[int, int]] = {}
 
 
+def _forget_locks_in_child() -> None:
+    """In a forked child (a pool worker): close the inherited lock descriptors.
+
+    A flock belongs to the open file, which a fork shares: a worker that outlived its run
+    would keep the folder locked. Closing the child's copies never unlocks the parent's.
+    """
+    for fd, _ in _LOCKS.values():
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _LOCKS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_locks_in_child)
+
+
 @contextlib.contextmanager
 def out_lock(out: Path) -> Iterator[None]:
     """Hold an exclusive lock on the output folder ``out`` (created if missing).
