@@ -521,6 +521,7 @@ def out_lock(out: Path) -> Iterator[None]:
     except ImportError:  # not POSIX: no lock
         yield
         return
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
         key = str(out.resolve())
@@ -550,6 +551,13 @@ def out_lock(out: Path) -> Iterator[None]:
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         _LOCKS[key] = (fd, 1)
         yield
+    except BaseException:
+        if created:  # a run refused before it wrote anything leaves no folder behind
+            with contextlib.suppress(OSError):
+                if [p.name for p in out.iterdir()] == [LOCK_FILE]:
+                    (out / LOCK_FILE).unlink()
+                    out.rmdir()
+        raise
     finally:
         _LOCKS.pop(key, None)
         os.close(fd)  # releases the flock
