@@ -149,6 +149,16 @@ def _on_sigterm(signum: int, frame: object) -> None:
     raise Terminated
 
 
+def _quiet_unraisable(hook: object) -> object:
+    """An ``unraisablehook`` that drops a swallowed Terminated (it is delivered again)."""
+    def quiet(unraisable: object) -> None:
+        if isinstance(getattr(unraisable, "exc_value", None), Terminated):
+            return
+        hook(unraisable)  # type: ignore[operator]
+
+    return quiet
+
+
 def _redeliver_sigterm() -> None:
     import _thread
     import signal
@@ -168,6 +178,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _SIGTERM_HANDLED.clear()
         _SIGTERM_SEEN.clear()
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous_hook = sys.unraisablehook
+        sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
     try:
         return _dispatch(args)
     except KeyboardInterrupt as exc:
@@ -195,6 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if main_thread:
             _SIGTERM_HANDLED.set()
             signal.signal(signal.SIGTERM, previous)
+            sys.unraisablehook = previous_hook
 
 
 def _dispatch(args: argparse.Namespace) -> int:
