@@ -138,7 +138,16 @@ _SIGTERM_HANDLED = threading.Event()  # set once main() has caught the Terminate
 _SIGTERM_SEEN = threading.Event()
 
 
+_HANDLER_PID: list[int] = []  # the process that installed the handler
+
+
 def _on_sigterm(signum: int, frame: object) -> None:
+    import os
+
+    if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
+        # A forked worker, before its own handler is set (a signal pending at the fork is
+        # inherited): the run is going down, so go quietly.
+        os._exit(128 + signum)
     if _SIGTERM_HANDLED.is_set():
         return  # already unwinding
     if not _SIGTERM_SEEN.is_set():
@@ -175,8 +184,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
         # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
+        import os
+
         _SIGTERM_HANDLED.clear()
         _SIGTERM_SEEN.clear()
+        _HANDLER_PID[:] = [os.getpid()]
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
         previous_hook = sys.unraisablehook
         sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
@@ -189,6 +201,11 @@ def main(argv: Sequence[str] | None = None) -> int:
               file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
+        if _SIGTERM_SEEN.is_set():  # e.g. a worker that went down with the run: still SIGTERM
+            _SIGTERM_HANDLED.set()
+            print("advtest: terminated (SIGTERM); records written so far are complete (use "
+                  "--resume)", file=sys.stderr)
+            return 143
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
         from advtest.scenario.errors import ScenarioError
