@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -183,16 +184,82 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived (``kill PID``, ``Popen.terminate()``, systemd): unwind as for Ctrl-C."""
+
+
+_SIGTERM_HANDLED = threading.Event()  # set once main() has caught the Terminated
+_SIGTERM_SEEN = threading.Event()
+
+
+_HANDLER_PID: list[int] = []  # the process that installed the handler
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    import os
+
+    if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
+        # A forked worker, before its own handler is set (a signal pending at the fork is
+        # inherited): the run is going down, so go quietly.
+        os._exit(128 + signum)
+    if _SIGTERM_HANDLED.is_set():
+        return  # already unwinding
+    if not _SIGTERM_SEEN.is_set():
+        _SIGTERM_SEEN.set()
+        # The exception can be swallowed where Python ignores errors (an at-fork hook, a
+        # __del__): deliver the signal again until main() has caught it.
+        threading.Thread(target=_redeliver_sigterm, name="advtest-sigterm", daemon=True).start()
+    raise Terminated
+
+
+def _quiet_unraisable(hook: object) -> object:
+    """An ``unraisablehook`` that drops a swallowed Terminated (it is delivered again)."""
+    def quiet(unraisable: object) -> None:
+        if isinstance(getattr(unraisable, "exc_value", None), Terminated):
+            return
+        hook(unraisable)  # type: ignore[operator]
+
+    return quiet
+
+
+def _redeliver_sigterm() -> None:
+    import _thread
+    import signal
+
+    while not _SIGTERM_HANDLED.wait(1.0):
+        _thread.interrupt_main(signal.SIGTERM)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``advtest`` console script."""
     args = build_parser().parse_args(argv)
+    import signal
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
+        import os
+
+        _SIGTERM_HANDLED.clear()
+        _SIGTERM_SEEN.clear()
+        _HANDLER_PID[:] = [os.getpid()]
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous_hook = sys.unraisablehook
+        sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
     try:
         return _dispatch(args)
-    except KeyboardInterrupt:
-        print("advtest: interrupted; records written so far are complete (use --resume)",
+    except KeyboardInterrupt as exc:
+        _SIGTERM_HANDLED.set()
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"advtest: {what}; records written so far are complete (use --resume)",
               file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
+        if _SIGTERM_SEEN.is_set():  # e.g. a worker that went down with the run: still SIGTERM
+            _SIGTERM_HANDLED.set()
+            print("advtest: terminated (SIGTERM); records written so far are complete (use "
+                  "--resume)", file=sys.stderr)
+            return 143
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
         from advtest.provenance import DirtyTreeError
@@ -209,6 +276,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 1
         raise
+    finally:
+        if main_thread:
+            _SIGTERM_HANDLED.set()
+            signal.signal(signal.SIGTERM, previous)
+            sys.unraisablehook = previous_hook
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -244,6 +316,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "run":
         from advtest.attack import attack, parse_trained
         from advtest.commands.study import run_command
+        from advtest.harness.runner import out_lock
 
         adversary = args.adversary
         reward = parse_trained(adversary)
@@ -251,22 +324,30 @@ def _dispatch(args: argparse.Namespace) -> int:
             # An adversary trained against this victim in this scenario (cached).
             adversary = str(attack(args.scenario, args.victim, reward,
                                    progress=not args.no_progress).path)
-        results = run_command(
-            args.scenario, victim=args.victim, adversary=adversary, episodes=args.episodes,
-            seed=args.seed, workers=args.workers or _workers_default(), backend=args.backend,
-            out=args.out, resume=args.resume, address=args.address, episode=args.episode,
-            progress=not args.no_progress)
+        with out_lock(args.out):  # reports included: a second run into --out fails at once
+            results = run_command(
+                args.scenario, victim=args.victim, adversary=adversary,
+                episodes=args.episodes, seed=args.seed,
+                workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
+                resume=args.resume, address=args.address, episode=args.episode,
+                progress=not args.no_progress)
         if args.episode is None:
             _print_summary(results, args.out)
         return 0
     if args.command == "study":
         from advtest.commands.study import study_command
+        from advtest.harness.runner import out_lock
 
-        study_results = study_command(
-            victim=args.victim, episodes=args.episodes, seed=args.seed,
-            workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
-            resume=args.resume, address=args.address, progress=not args.no_progress,
-            notes=args.notes)
+        if args.notes is not None:
+            from advtest.fileio import check_regular
+
+            check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
+        with out_lock(args.out):
+            study_results = study_command(
+                victim=args.victim, episodes=args.episodes, seed=args.seed,
+                workers=args.workers or _workers_default(), backend=args.backend,
+                out=args.out, resume=args.resume, address=args.address,
+                progress=not args.no_progress, notes=args.notes)
         if study_results is None:
             return 1
         _print_summary(study_results, args.out)

@@ -25,6 +25,7 @@ from typing import Any, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from advtest.fileio import NotRegularFileError, read_regular_bytes
 from advtest.scenario.errors import Problem, ScenarioError, format_path
 from advtest.scenario.spec import ScenarioSpec
 
@@ -33,6 +34,10 @@ MAX_DEPTH = 32
 
 #: Largest scenario file accepted, bytes.
 MAX_BYTES = 1 << 20
+
+#: Most YAML nodes (mapping keys, values, list items) accepted: the shipped scenarios have
+#: about a hundred; a 1 MB list of 500k items would take seconds and hundreds of MB to build.
+MAX_NODES = 20_000
 
 SCENARIO_SUFFIXES = (".yaml", ".yml")
 
@@ -63,6 +68,7 @@ class _LocatingLoader(yaml.SafeLoader):
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self._depth = 0
+        self._nodes = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: D102
         if self.check_event(yaml.AliasEvent):
@@ -71,6 +77,11 @@ class _LocatingLoader(yaml.SafeLoader):
                 "YAML aliases (*name) are not allowed in scenarios; write the value out",
                 event.start_mark.line + 1,
             )
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
+            raise _YamlProblem(
+                f"more than {MAX_NODES} YAML values (keys, items, scalars); a scenario needs "
+                "far fewer", self.peek_event().start_mark.line + 1)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
@@ -340,12 +351,15 @@ def load_scenario(path: str | Path) -> ScenarioSpec:
     try:
         if path.is_dir():
             raise ScenarioError.single("is a folder, not a scenario file", file=str(path))
-        with path.open("rb") as handle:
-            raw = handle.read(MAX_BYTES + 1)
+        # Regular files only, opened without blocking: a FIFO would wait for a writer forever.
+        raw = read_regular_bytes(path, MAX_BYTES + 1)
     except FileNotFoundError:
         raise ScenarioError.single("no such file", file=str(path)) from None
+    except NotRegularFileError as exc:
+        raise ScenarioError.single(str(exc).split(": ", 1)[-1], file=str(path)) from None
     except OSError as exc:
-        raise ScenarioError.single(f"cannot read: {exc.strerror}", file=str(path)) from None
+        raise ScenarioError.single(f"cannot read: {exc.strerror or exc}",
+                                   file=str(path)) from None
     return load_scenario_text(raw, str(path), source_path=path)
 
 
