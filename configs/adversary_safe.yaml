@@ -21,6 +21,8 @@ ppo:
   clip_range: 0.2
   ent_coef: 0.0
   log_std_init: -0.5
+  use_sde: true
+  sde_sample_freq: 16
   checkpoint_every: 20000
 eval:
   episodes: 160

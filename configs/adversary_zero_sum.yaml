@@ -1,12 +1,17 @@
 # The zero-sum adversary (R_A = -R_V) against the shipped victim in `adjacent_exit`, on the
 # rigid-body world (env version 1), with the batched training env (one process, B matches).
+# Exploration is gSDE (state-dependent noise resampled every 16 steps, 1.6 s): with per-step
+# Gaussian noise on throttle and brake a fresh adversary never left its slot (400k steps). The
+# kept checkpoint is chosen by a rule fixed here, before training: the periodic evaluation with
+# the lowest victim success (the strongest attack; zero-sum has no safety bound).
 # `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --scenario adjacent_exit --out policies/adversary_zero_sum.zip`
 seed: 11
 vec_env: batched
 n_envs: 32
 net_arch: [128, 128]
+select: {}                 # no collision bound: the strongest attack
 ppo:
-  total_timesteps: 600000
+  total_timesteps: 300000
   learning_rate: 0.0003
   n_steps: 128              # x 32 matches = 4096 samples per rollout
   batch_size: 1024
@@ -16,8 +21,10 @@ ppo:
   clip_range: 0.2
   ent_coef: 0.01
   log_std_init: -0.5
+  use_sde: true
+  sde_sample_freq: 16
   checkpoint_every: 50000
 eval:
   episodes: 160
-  every: 100000
+  every: 50000
   final_episodes: 500
