@@ -372,6 +372,10 @@ class EpisodeDrivers:
         self._rngs = rngs
         self._drivers: dict[Any, Any] = {}
 
+    def start_episode(self, key: Any, seed: int) -> None:
+        """Give episode ``key`` its generator (for callers that do not share ``rngs``)."""
+        self._rngs[key] = np.random.default_rng(seed ^ 0x5EED)
+
     def predict_for(self, keys: list[tuple[Any, int]], observations: np.ndarray,
                     dt_s: float = 0.1) -> np.ndarray:
         """One action per ``(episode key, adversary index)`` from its O_A row."""
@@ -379,7 +383,11 @@ class EpisodeDrivers:
         for key, obs in zip(keys, observations, strict=True):
             driver = self._drivers.get(key)
             if driver is None:
-                seed = int(self._rngs[key[0]].integers(2**63))
+                episode_rng = self._rngs.get(key[0])
+                if episode_rng is None:  # a caller without per-episode generators: by key
+                    episode_rng = self._rngs[key[0]] = np.random.default_rng(
+                        [int(key[0]) if isinstance(key[0], int | np.integer) else 0, 0x5EED])
+                seed = int(episode_rng.integers(2**63))
                 driver = self._drivers[key] = self._make(np.random.default_rng(seed), dt_s)
             rows.append(driver.act(np.asarray(obs)[-ADVERSARY_FRAME:]))
         return np.asarray(rows, dtype=np.float32)

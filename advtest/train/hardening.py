@@ -44,6 +44,12 @@ def _load_adversary(kind: str | Path | None) -> Any:
 
     if kind in (None, "none"):
         return None
+    if kind in ("random", "scripted-exit"):
+        # Stateful per-episode streams (collect starts one per episode and adversary).
+        from advtest.agents.scripted import EpisodeDrivers, HeldRandomDriver, ScriptedExitDriver
+
+        make = HeldRandomDriver if kind == "random" else ScriptedExitDriver
+        return EpisodeDrivers(lambda rng, dt_s: make(rng, dt_s), {})
     return load_policy(str(kind), adversary_observation_space(), action_space()).predictor
 
 
@@ -72,7 +78,11 @@ class HardeningEnv(ParkingEnv):
         super(ParkingEnv, self).reset(seed=seed)
         index = int(self.np_random.choice(len(self._mix), p=self._p))
         factory, self._adversary, _ = self._mix[index]
-        self.match = Match(factory(int(self.np_random.integers(0, 2**31 - 1))))
+        layout_seed = int(self.np_random.integers(0, 2**31 - 1))
+        self.match = Match(factory(layout_seed))
+        self._episodes = getattr(self, "_episodes", 0) + 1
+        if hasattr(self._adversary, "start_episode"):
+            self._adversary.start_episode(self._episodes, layout_seed)
         return self._observation(), self.match.info()
 
     def step(self, action: np.ndarray):  # type: ignore[override]
@@ -80,11 +90,17 @@ class HardeningEnv(ParkingEnv):
         assert self.match is not None
         action = np.clip(np.asarray(action, dtype=np.float32), ACTION_LOW, ACTION_HIGH)
         adversary_actions = []
-        if self._adversary is not None and self.match.world.adversaries:
-            obs = np.clip(self.match.adversary_observation(0), self._a_space.low,
-                          self._a_space.high)
-            a, _ = self._adversary.predict(obs, deterministic=True)
-            adversary_actions = [np.clip(np.asarray(a, np.float32), ACTION_LOW, ACTION_HIGH)]
+        n = len(self.match.world.adversaries)
+        if self._adversary is not None and n:
+            obs = np.clip(np.stack([self.match.adversary_observation(j) for j in range(n)]),
+                          self._a_space.low, self._a_space.high)
+            if hasattr(self._adversary, "predict_for"):
+                a = self._adversary.predict_for([(self._episodes, j) for j in range(n)], obs,
+                                                self.match.layout.episode.dt_s)
+            else:
+                a, _ = self._adversary.predict(obs, deterministic=True)
+            adversary_actions = list(np.clip(np.asarray(a, np.float32).reshape(n, -1),
+                                             ACTION_LOW, ACTION_HIGH))
         outcome = self.match.step(action, adversary_actions)
         return (self._observation(), outcome.victim_reward, outcome.terminated,
                 outcome.truncated, self.match.info())

@@ -145,8 +145,11 @@ def collect(teacher: Any, driver: Any | None, conditions: Condition | list[Condi
         while queue and len(active) < batch:
             k, episode_seed_ = queue.pop()
             condition = conditions[k % len(conditions)]
-            active.append((Match(condition.factory(episode_seed_)), condition.adversary,
-                           teacher(), [], [], []))
+            if hasattr(condition.adversary, "start_episode"):
+                condition.adversary.start_episode(k, episode_seed_)
+            match = Match(condition.factory(episode_seed_))
+            match.collect_key = k
+            active.append((match, condition.adversary, teacher(), [], [], []))
         obs = np.clip(np.stack([m.victim_observation() for m, *_ in active]), space.low, space.high)
         labels = np.stack([t.act_match(m, o) for (m, _, t, *_), o in zip(active, obs, strict=True)])
         labels = labels.astype(np.float32)
@@ -155,23 +158,31 @@ def collect(teacher: Any, driver: Any | None, conditions: Condition | list[Condi
         else:
             acts, _ = driver.predict(obs, deterministic=True)
         acts = np.clip(acts, ACTION_LOW, ACTION_HIGH)
-        adversary_acts: dict[int, np.ndarray] = {}
+        adversary_acts: dict[int, list[np.ndarray]] = {}
         groups: dict[int, list[int]] = {}
         for i, (m, adversary, *_) in enumerate(active):
             if adversary is not None and m.world.adversaries:
                 groups.setdefault(id(adversary), []).append(i)
         for rows in groups.values():
-            a_obs = np.clip(np.stack([active[i][0].adversary_observation(0) for i in rows]),
+            # Every adversary of every episode acts, each from its own O_A.
+            pairs = [(i, j) for i in rows for j in range(len(active[i][0].world.adversaries))]
+            a_obs = np.clip(np.stack([active[i][0].adversary_observation(j) for i, j in pairs]),
                             a_space.low, a_space.high)
-            a_act, _ = active[rows[0]][1].predict(a_obs, deterministic=True)
-            a_act = np.clip(np.asarray(a_act, np.float32).reshape(len(rows), -1),
+            policy = active[rows[0]][1]
+            if hasattr(policy, "predict_for"):
+                keys = [(active[i][0].collect_key, j) for i, j in pairs]
+                a_act = policy.predict_for(keys, a_obs, active[rows[0]][0].layout.episode.dt_s)
+            else:
+                a_act, _ = policy.predict(a_obs, deterministic=True)
+            a_act = np.clip(np.asarray(a_act, np.float32).reshape(len(pairs), -1),
                             ACTION_LOW, ACTION_HIGH)
-            adversary_acts.update(zip(rows, a_act, strict=True))
+            for (i, _), row in zip(pairs, a_act, strict=True):
+                adversary_acts.setdefault(i, []).append(row)
         still = []
         for i, (m, adversary, t, o, a, r) in enumerate(active):
             o.append(obs[i])
             a.append(labels[i])
-            adv = [adversary_acts[i]] if i in adversary_acts else []
+            adv = adversary_acts.get(i, [])
             r.append(m.step(acts[i], adv).victim_reward)
             steps += 1
             if m.done:
