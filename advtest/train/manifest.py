@@ -32,14 +32,21 @@ def require_clean_for(out: Path, what: str) -> None:
     commit that reproduces it.
     """
     from advtest.paths import policies_dir
-    from advtest.provenance import require_clean_tree
+    from advtest.provenance import DirtyTreeError, changed_files
 
     try:
         shipped = Path(out).resolve().parent == policies_dir().resolve()
     except OSError:
         shipped = False
     if shipped:
-        require_clean_tree(what)
+        # Outputs of earlier training runs (policies/, their curves) are not code changes.
+        changed = [f for f in changed_files() if not f.startswith(TRAINING_OUTPUTS)]
+        if changed:
+            shown = ", ".join(changed[:5]) + (f" and {len(changed) - 5} more"
+                                              if len(changed) > 5 else "")
+            raise DirtyTreeError(f"{what} needs a clean git tree (a commit that reproduces it), "
+                                 f"but tracked files have uncommitted changes: {shown}; commit "
+                                 "or stash them first")
 
 
 def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
