@@ -37,34 +37,40 @@ policies:
       ppo_steps_in_kept_weights: 100000
       kept_checkpoint: ppo after 100000 PPO steps
   adversary_zero_sum.zip:
-    sha256: e07c499891771ec19388e65445a34b77e2a1cc17f8348f3a696ee1c4a18ca947
+    sha256: 5cbc59ada17ed086c2bd62e15efb3dde7a928d1f636cdcf0e4fe42c2955602f4
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: c46ff1369bd1d3cafdd68ca40ae15460edf4badc-dirty
-    created: '2026-12-13T21:08:35+00:00'
+    commit: 23a54251d3771f6ac58649481e99b058ac853d69
+    env_version: 1
+    created: '2026-12-16T03:49:22+00:00'
     role: adversary
     reward: zero-sum
-    env_id: advtest/AdversarialParking-v0
-    config: configs/adversary_zero_sum_stage2.yaml
-    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_stage2.yaml
-      --out policies/adversary_zero_sum.zip --init policies/adversary_zero_sum_stage1.zip
+    env_id: advtest/AdversarialParking-v1
+    config: configs/adversary_zero_sum.yaml
+    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml
+      --victim victim --scenario adjacent_exit --out policies/adversary_zero_sum.zip
     victim: victim
     scenario: adjacent_exit
+    kept_checkpoint:
+      env_steps: 100000
+      rule: lowest victim success among the periodic evaluations
+      exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 300000
-    init: policies/adversary_zero_sum_stage1.zip
-    wall_time_s: 232.7
+    init: null
+    wall_time_s: 247.4
     curve: reports/training/adversary_zero_sum_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.23
-      victim_collision_rate: 0.77
-      collisions_all: 1.988
-      collisions_env: 1.218
-      block_time_steps: 31.406
+      victim_success: 0.03
+      adversary_victim_contact_rate: 0.97
+      victim_collision_rate: 0.97
+      collisions_all: 1.348
+      collisions_env: 0.37
+      block_time_steps: 12.858
       timeout_rate: 0.0
   adversary_safe.zip:
     sha256: 3dc31b046f0f8b4618960c0652c8d42afed428d79772ac9c3a90220a1b30394e
