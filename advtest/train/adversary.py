@@ -167,14 +167,20 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     hyper = ppo_hyperparameters(p)
     if ckpt.exists():
         model = PPO.load(str(ckpt), env=vec, device="cpu")
-    elif init is not None:
-        # Continue from the given weights (the paper's safe adversary), with this config's
-        # hyper-parameters.
-        model = PPO.load(str(init), env=vec, device="cpu", custom_objects=hyper)
     else:
         model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
                                                      "log_std_init": p["log_std_init"]},
                     seed=seed, device="cpu", verbose=0, **hyper)
+        if init is not None:
+            # Continue from the given weights (the paper's safe adversary) with this config's
+            # hyper-parameters: the networks are copied; the exploration noise (log_std, whose
+            # shape differs under gSDE) starts afresh from log_std_init.
+            source = PPO.load(str(init), device="cpu")
+            weights = {k: v for k, v in source.policy.state_dict().items() if k != "log_std"}
+            missing, unexpected = model.policy.load_state_dict(weights, strict=False)
+            if unexpected or [k for k in missing if k != "log_std"]:
+                raise ValueError(f"--init {init}: its networks do not fit net_arch {arch} "
+                                 f"(missing {missing}, unexpected {unexpected})")
     done0 = int(state["steps"])
 
     def track(done: int) -> None:
