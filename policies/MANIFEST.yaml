@@ -73,34 +73,42 @@ policies:
       block_time_steps: 12.858
       timeout_rate: 0.0
   adversary_safe.zip:
-    sha256: 3dc31b046f0f8b4618960c0652c8d42afed428d79772ac9c3a90220a1b30394e
+    sha256: efe371aed6fd448b87a199f4d1dad5a54f9a4358b0c9fbd36b444393e57c8c6c
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 829e318758c9e07f93ed3fb206c81fbea605b3c3
-    created: '2026-12-13T21:18:59+00:00'
+    commit: 24950f5e6545d80c07699810d1cf64a2e832c7ea
+    env_version: 1
+    created: '2026-12-16T03:54:10+00:00'
     role: adversary
     reward: safe
-    env_id: advtest/AdversarialParking-v0
+    env_id: advtest/AdversarialParking-v1
     config: configs/adversary_safe.yaml
     command: advtest train adversary --reward safe --config configs/adversary_safe.yaml
-      --out policies/adversary_safe.zip --init policies/adversary_zero_sum.zip
+      --victim victim --scenario adjacent_exit --out policies/adversary_safe.zip --init
+      policies/adversary_zero_sum.zip
     victim: victim
     scenario: adjacent_exit
-    env_steps: 100000
+    kept_checkpoint:
+      env_steps: 20000
+      rule: lowest victim success among the periodic evaluations with collisions_env
+        <= 0.15
+      exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
+    env_steps: 200000
     init: policies/adversary_zero_sum.zip
-    wall_time_s: 68.7
+    wall_time_s: 185.1
     curve: reports/training/adversary_safe_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.47
-      victim_collision_rate: 0.524
-      collisions_all: 0.606
-      collisions_env: 0.082
-      block_time_steps: 7.97
+      victim_success: 0.19
+      adversary_victim_contact_rate: 0.8
+      victim_collision_rate: 0.81
+      collisions_all: 0.802
+      collisions_env: 0.002
+      block_time_steps: 12.756
       timeout_rate: 0.0
   victim_hardened.zip:
     sha256: 9516d7e9b3a3b394a236814388aee89785f246a04867bdb668483b86d0bda1a4

@@ -26,7 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("advtest.scenario",),
     ("advtest.sim",),
     ("advtest.envs",),
-    ("advtest.agents",),
+    ("advtest.agents", "advtest.spec_contract", "advtest.bridges"),
     ("advtest.harness",),
     ("advtest.report",),
     ("advtest.train",),
@@ -38,6 +38,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 #: Upward imports known today, each fixed by the lead in the engine rooms (issue #18.1); remove
 #: an entry when its import is gone (the test fails on stale entries too).
 KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset({
+    # report.analysis judges expect: gates with the plugin's own Result.evaluate (one
+    # definition of a gate's verdict); the fix is to lower the gate logic into its own module.
+    ("advtest.report.analysis", "advtest.pytest_plugin"),
 })
 
 
