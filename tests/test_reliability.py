@@ -104,8 +104,10 @@ class KillingAdversary:
     def __init__(self, kill_episode: int, marker: Path, parent_pid: int) -> None:
         self.kill_episode, self.marker, self.parent_pid = kill_episode, marker, parent_pid
 
-    def predict_for(self, keys: list[int]) -> np.ndarray:
-        if self.kill_episode in keys and os.getpid() != self.parent_pid:
+    def predict_for(self, keys: list[tuple[int, int]], observations: np.ndarray,
+                    dt_s: float = 0.1) -> np.ndarray:
+        if self.kill_episode in [episode for episode, _ in keys] and \
+                os.getpid() != self.parent_pid:
             try:
                 self.marker.unlink()
             except FileNotFoundError:
@@ -168,7 +170,7 @@ def test_malformed_action_rows_are_policy_faults(short: Path, tmp_path: Path) ->
     assert all("shape (3,)" in (r.fault or "") for r in records)
 
 
-@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0], [0, 0, 0, 7.0]], ids=["nan", "brake_7"])
+@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0], [0, 0, np.inf, 0]], ids=["nan", "steer_inf"])
 def test_adversary_faults_are_recorded_and_the_run_goes_on(short: Path, tmp_path: Path,
                                                            bad: list[float]) -> None:
     execute(RunSpec(str(short), "scripted", "bad-adversary", 6, seed=1), tmp_path,

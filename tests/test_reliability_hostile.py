@@ -226,7 +226,7 @@ def test_a_code_span_cannot_be_closed_by_its_content(text: str) -> None:
 def test_report_md_replay_commands_stay_inert(tmp_path: Path) -> None:
     from markdown_it import MarkdownIt
 
-    from advtest.harness.study import run_command
+    from advtest.commands.study import run_command
 
     # A scenario path with backtick runs, a pipe and live-HTML payloads (F9).
     folder = tmp_path / "x``y`|<img src=x onerror=alert(1)>"

@@ -14,17 +14,20 @@ out, with rules chosen so that what triggers them is visible in the victim's own
    the part of the aisle they pull out into);
 2. yield: while an adversary within ``sight_m`` (the sensor's range) is moving and its footprint
    sticks out of its slot by more than ``intrusion_m`` (it is pulling out, not shuffling in
-   place), brake to a stop and hold;
+   place), brake to a stop and hold; optionally (``evade_m`` > 0, off by default) back away
+   from an adversary closer than ``evade_m`` along the victim's own axis at up to 1 m/s;
 3. resume: ``settle_s`` after the last such movement (inside the 0.5 s the stacked frames
    cover), go on parking with the scripted parker.
 
-Measured with each teacher driving itself (no student, no noise) over 100 fixed-seed episodes
-per condition (``python benchmarks/teacher_probe.py``): this teacher succeeds in 96% against the
-shipped safe adversary, 84% against the zero-sum one and 98% nominal; the scripted parker alone
-in 50%, 21% and 99%. A victim that only brakes is never rammed by either adversary (100 of 100
-episodes time out). A privileged teacher that stops the moment the adversary moves, seen or not,
-reaches 99-100% against both, but the victim cannot see a car 10-16 m away, so its labels would
-not be a function of what the student observes.
+Measured on the rigid-body world with each teacher driving itself (no student, no noise) over
+60 fixed-seed ``adjacent_exit`` episodes (``episode_seed(11, i)``): against the scripted-exit
+neighbour this teacher succeeds in 38% and the scripted parker in 13%; against held random
+actions 18% and 30%; against the shipped safe adversary, which on this world still rams, 7%.
+Yielding is not enough on a world where a neighbour that does not look reverses into a victim
+that waits behind it. Backing away (``evade_m = 9``) reached 85% against the scripted exit on
+those seeds but 37% on another 60 (``episode_seed(12, i)``): not robust, so it is off by
+default. A chasing adversary cannot be escaped by yielding or backing away; that needs a teacher
+that plans around moving cars, which this one is not.
 """
 
 from __future__ import annotations
@@ -86,7 +89,8 @@ class CautiousTeacher(ParkerTeacher):
 
     def __init__(self, parker: ScriptedParker | None = None, *, creep_m_s: float = 0.5,
                  band_m: float = 10.5, sight_m: float = RANGE_MAX_M, intrusion_m: float = 0.2,
-                 settle_s: float = 0.5, moving_m_s: float = 0.05, dt_s: float = 0.1) -> None:
+                 settle_s: float = 0.5, moving_m_s: float = 0.05, dt_s: float = 0.1,
+                 evade_m: float = 0.0) -> None:
         super().__init__(parker)
         self.creep = creep_m_s
         self.band = band_m
@@ -94,7 +98,25 @@ class CautiousTeacher(ParkerTeacher):
         self.intrusion = intrusion_m
         self.settle_steps = max(1, round(settle_s / dt_s))
         self.moving = moving_m_s
+        self.evade = evade_m
         self._quiet_steps = self.settle_steps  # steps since the last counted movement
+
+    def _evade(self, match: Any) -> np.ndarray | None:
+        """Back away from the nearest adversary when it is closer than ``evade_m``, else None."""
+        world = match.world
+        victim = world.victim
+        vx, vy = victim.centre_xy()
+        nearest = min(((math.hypot(ax - vx, ay - vy), ax, ay)
+                       for ax, ay in (a.centre_xy() for a in world.adversaries)), default=None)
+        if nearest is None or nearest[0] >= self.evade:
+            return None
+        _, ax, ay = nearest
+        h = victim.state.heading_rad
+        backwards = math.cos(h) * (ax - vx) + math.sin(h) * (ay - vy) > 0.0  # it is ahead
+        away = -victim.state.speed_m_s if backwards else victim.state.speed_m_s
+        if away > 1.0:
+            return from_controls(0.0, 0.5, 0.0, backwards)
+        return from_controls(0.5, 0.0, 0.0, backwards)
 
     def threat(self, match: Any) -> bool:
         """Whether a visible adversary is pulling out of its slot right now."""
@@ -111,9 +133,11 @@ class CautiousTeacher(ParkerTeacher):
     def act_match(self, match: Any, observation: np.ndarray) -> np.ndarray:
         """Yield, creep or park (in that order of precedence)."""
         self._quiet_steps = 0 if self.threat(match) else self._quiet_steps + 1
-        reverse = match.world.victim.state.reverse
+        victim = match.world.victim
+        reverse = victim.state.reverse
         if self._quiet_steps < self.settle_steps:
-            return from_controls(0.0, 1.0, 0.0, reverse)
+            evasion = self._evade(match)
+            return evasion if evasion is not None else from_controls(0.0, 1.0, 0.0, reverse)
         action = super().act_match(match, observation)
         frame = observation[-VICTIM_FRAME:]
         distance = math.hypot(frame[0], frame[1]) * POSITION_SCALE_M

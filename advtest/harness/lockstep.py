@@ -91,7 +91,7 @@ def play_lockstep(
             adv_actions = adv_actions_of.get(i, [])
             fault = _fault(action, "victim")
             for j, row in enumerate(adv_actions):
-                fault = fault or _fault(row, f"adversary {j}")
+                fault = fault or _fault(row, "adversary" if j == 0 else f"adversary {j}")
             if fault:
                 match.fault(fault)
             else:
