@@ -7,11 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from advtest.agents.policies import load_policy, shipped_policy_path
 from advtest.agents.teacher import CautiousTeacher, ParkerTeacher, intrusion_m
-from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import Match
-from advtest.envs.parking import action_space
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.seeding import episode_seed
 from advtest.train.victim import Condition, collect
