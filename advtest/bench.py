@@ -385,6 +385,48 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
                        f"{100 * (1 - timer.rollout_s / elapsed):.0f}% of the time")
 
 
+def bench_attack(total_steps: int) -> Figure:
+    """PPO adversary training as ``advtest attack`` runs it.
+
+    The batched env (one process, 32 matches, one victim forward pass per step) with the
+    shipped zero-sum config's settings.
+    """
+    import torch
+    import yaml
+    from stable_baselines3 import PPO
+
+    from advtest.agents.policies import load_policy
+    from advtest.envs.batched import BatchedAdversarialVecEnv
+    from advtest.paths import config_path
+    from advtest.spaces import action_space, victim_observation_space
+    from advtest.train.common import ppo_hyperparameters
+
+    torch.set_num_threads(1)
+    cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
+    p = cfg["ppo"]
+    try:
+        victim = load_policy("victim", victim_observation_space(), action_space()).predictor
+        note = "victim: shipped victim"
+    except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
+        from advtest.agents.scripted import ScriptedParker
+
+        victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
+    vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
+    arch = list(cfg["net_arch"])
+    model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
+                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
+                               "log_std_init": p["log_std_init"]}, **ppo_hyperparameters(p))
+    per_rollout = p["n_steps"] * cfg["n_envs"]
+    total = max(1, round(total_steps / per_rollout)) * per_rollout
+    start = time.perf_counter()
+    model.learn(total_timesteps=total)
+    elapsed = time.perf_counter() - start
+    return Figure("attack_train", total / elapsed, "env steps/s",
+                  note=f"{total} steps, batched env of {cfg['n_envs']} matches, net {arch}, "
+                       f"n_steps {p['n_steps']}, {p['n_epochs']} epochs, gSDE; goal >= 10,000; "
+                       f"{note}")
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     import torch
@@ -478,6 +520,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     start = time.perf_counter()
     figures = [*bench_envs(rounds, chunk_s), *bench_lockstep(rounds, chunk_s)]
     figures.append(bench_ppo(4096 if quick else 8192))
+    figures.append(bench_attack(8192 if quick else 32768))
     highway = next((f for f in figures if f.name == "highway"), None)
     figures.extend(bench_runs(highway.rate if highway else None, quick))
     return {

@@ -301,14 +301,17 @@ def test_invalid_scenario_with_expect_is_a_located_collection_error(pytester):
     assert "broken.yaml:" in out and "expect.none.0.metric" in out
 
 
-def test_shipped_scenarios_pass_with_the_scripted_victim(pytester):
+def test_shipped_gates_judge_the_scripted_victim(pytester):
+    # The nominal gates pass for the scripted parker; the random-neighbour gate fails for it:
+    # it yields only to what is dead ahead, and the random car (held random actions) now drives
+    # about and hits it.
     result = pytester.runpytest(str(SCENARIOS), "--advtest-victim", "scripted",
                                 "--advtest-episodes", "32", "-v")
-    result.assert_outcomes(passed=3)
+    result.assert_outcomes(passed=2, failed=1)
     out = result.stdout.str()
-    for item in ("adjacent_exit.yaml::random::success_rate>=0.85",
-                 "nominal.yaml::none::success_rate>=0.9",
-                 "nominal.yaml::none::victim_collision_rate<=0.05"):
+    assert "adjacent_exit.yaml::random::success_rate>=0.85 FAILED" in out
+    for item in ("nominal.yaml::none::success_rate>=0.9 PASSED",
+                 "nominal.yaml::none::victim_collision_rate<=0.05 PASSED"):
         assert item in out
 
 
