@@ -76,3 +76,25 @@ def test_records_of_older_layouts_keep_their_footprint_rule():
 
     assert Layout.from_dict(data).block_rule == "footprint"
     assert dataclasses.replace(layout).block_rule == "centre"
+
+
+def test_sensitivity_table_averages_every_definition(tmp_path):
+    from advtest.records import EpisodeRecord
+    from advtest.report.sensitivity import sensitivity_markdown, sensitivity_rows
+
+    def record(i, counts, own):
+        return EpisodeRecord(episode=i, seed=i, scenario="s", scenario_sha256="", scenario_path="s",
+                             run_seed=0, victim="v", adversary="a", alignment="front",
+                             termination="success", success=True, steps=10, duration_s=1.0,
+                             alignment_error_deg=1.0, position_error_m=0.1, reverse_changes=0,
+                             block_time_steps=own, block_time_by_rule=counts)
+
+    folder = tmp_path / "zero-sum"
+    folder.mkdir()
+    lines = [record(0, {"slot/centre": 2, "slot/footprint": 4}, 2),
+             record(1, {"slot/centre": 0, "slot/footprint": 2}, 0)]
+    (folder / "episodes.jsonl").write_text("".join(r.to_json() + "\n" for r in lines))
+    [(name, n, means, own)] = sensitivity_rows(tmp_path)
+    assert (name, n, own) == ("zero-sum", 2, 1.0)
+    assert means == {"slot/centre": 1.0, "slot/footprint": 3.0}
+    assert "| zero-sum | 2 | 1.00 | 3.00 | 1.00 |" in sensitivity_markdown(tmp_path)
