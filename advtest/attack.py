@@ -218,8 +218,18 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
 
 
 def attack_command(scenario: str, victim: str, reward: str, *, config: Path | None,
-                   steps: int | None, seed: int, cache: Path | None, progress: bool) -> int:
+                   steps: int | None, seed: int, cache: Path | None, progress: bool,
+                   seeds: int = 1, backend: str = "local", address: str | None = None,
+                   workers: int = 1) -> int:
     """``advtest attack``: print the cached adversary's path and its evaluation."""
+    if seeds > 1 or backend != "local":
+        campaign = attack_campaign(scenario, victim, reward, seeds=seeds, config=config,
+                                   steps=steps, cache=cache, backend=backend, address=address,
+                                   workers=workers)
+        i = campaign.attacks.index(campaign.best)
+        print(f"{campaign.best.path} (strongest of {seeds}: victim success "
+              f"{campaign.held_out_success[i]:.1%} on held-out episodes)")
+        return 0
     result = attack(scenario, victim, reward, config=config, steps=steps, seed=seed,
                     cache=cache, progress=progress)
     evaluation = result.meta.get("eval_500", {})
@@ -227,3 +237,79 @@ def attack_command(scenario: str, victim: str, reward: str, *, config: Path | No
     figure = f", victim success {success:.1%} in its evaluation" if success is not None else ""
     print(f"{result.path} ({'cached' if result.cached else 'trained'}{figure})")
     return 0
+
+
+@dataclass
+class Campaign:
+    """Several adversaries trained against one victim, and the strongest on held-out seeds."""
+
+    attacks: list[Attack]
+    held_out_success: list[float]
+    best: Attack
+
+
+def _attack_task(scenario: str, victim: str, reward: str, config: str | None, steps: int | None,
+                 seed: int, cache: str) -> tuple[str, str, bool, dict[str, Any]]:
+    """One attack, as a picklable task for a process pool or a Ray worker."""
+    import torch
+
+    torch.set_num_threads(1)
+    result = attack(scenario, victim, reward, config=Path(config) if config else None,
+                    steps=steps, seed=seed, cache=Path(cache), progress=False,
+                    log=lambda *_: None)
+    return str(result.path), result.key, result.cached, result.meta
+
+
+def attack_campaign(scenario: str, victim: str, reward: str, *, seeds: int,
+                    config: Path | None = None, steps: int | None = None, cache: Path | None = None,
+                    backend: str = "local", address: str | None = None, workers: int = 1,
+                    held_out_episodes: int = 200, log: Any = print) -> Campaign:
+    """Train ``seeds`` adversaries (seeds 0..K-1) and keep the strongest on held-out seeds.
+
+    ``backend="ray"`` runs each training as a Ray task (a local instance pinned to
+    127.0.0.1, or the cluster at ``address``/``RAY_ADDRESS``); the cache folder must then be
+    shared by the nodes (a network file system) for the results to be reused. The strongest is
+    the one with the lowest victim success over ``held_out_episodes`` episodes of seeds no
+    training evaluation used (run seed 9_000_017).
+    """
+    if seeds < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    cache = cache or default_cache()
+    args = [(scenario, victim, reward, str(config) if config else None, steps, s, str(cache))
+            for s in range(seeds)]
+    if backend == "ray":
+        import ray
+
+        from advtest.harness.runner import ray_init
+
+        ray_init(address, workers)
+        task = ray.remote(num_cpus=1)(_attack_task)
+        results = ray.get([task.remote(*a) for a in args])
+    elif backend == "local":
+        if workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                results = list(pool.map(_attack_task, *zip(*args, strict=True)))
+        else:
+            results = [_attack_task(*a) for a in args]
+    else:
+        raise ValueError(f"backend must be local or ray, got {backend!r}")
+    attacks = [Attack(Path(p), key, cached, meta) for p, key, cached, meta in results]
+    from advtest.agents.policies import load_policy
+    from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
+    from advtest.train.adversary import evaluate_pair
+
+    frozen = load_policy(victim, victim_observation_space(), action_space()).predictor
+    from advtest.paths import resolve_scenario
+
+    held_out = []
+    for a in attacks:
+        adversary = load_policy(str(a.path), adversary_observation_space(), action_space())
+        result = evaluate_pair(frozen, adversary.predictor, str(resolve_scenario(scenario)),
+                               held_out_episodes, 9_000_017)
+        held_out.append(result["victim_success"])
+        log(f"attack seed {a.meta.get('seed')}: victim success {result['victim_success']:.1%} "
+            f"on {held_out_episodes} held-out episodes ({a.path})")
+    best = attacks[min(range(len(attacks)), key=held_out.__getitem__)]
+    return Campaign(attacks, held_out, best)

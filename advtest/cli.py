@@ -150,6 +150,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_non_negative, default=0, help="training seed offset")
     p.add_argument("--cache", type=Path, default=None,
                    help="cache folder (default $ADVTEST_CACHE or ~/.cache/advtest)")
+    p.add_argument("--seeds", type=_positive, default=1,
+                   help="train this many adversaries (seeds 0..K-1), keep the strongest on "
+                        "held-out episodes")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local processes or Ray tasks (local Ray on 127.0.0.1, or --address)")
+    p.add_argument("--address", default=None, help="Ray cluster address (or RAY_ADDRESS)")
+    p.add_argument("--workers", type=_positive, default=1, help="parallel trainings")
     p.add_argument("--no-progress", action="store_true")
 
     p = sub.add_parser("falsify", help="search a scenario's distributions for victim failures")
@@ -403,7 +410,9 @@ def _dispatch(args: argparse.Namespace) -> int:
 
         return attack_command(args.scenario, args.victim, args.reward, config=args.config,
                               steps=args.steps, seed=args.seed, cache=args.cache,
-                              progress=not args.no_progress)
+                              progress=not args.no_progress, seeds=args.seeds,
+                              backend=args.backend, address=args.address,
+                              workers=args.workers)
     if args.command == "falsify":
         from advtest.falsify import falsify_command
 

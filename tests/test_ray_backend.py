@@ -69,3 +69,26 @@ def test_ray_and_local_records_are_identical(local_ray, tmp_path: Path) -> None:
     local_lines = (tmp_path / "local" / "episodes.jsonl").read_text().splitlines()
     assert len(ray_lines) == 40
     assert ray_lines == local_lines
+
+
+def test_attack_trains_two_adversaries_as_ray_tasks_and_keeps_the_strongest(local_ray, tmp_path):
+    import yaml
+
+    from advtest.attack import attack_campaign
+
+    tiny = {"seed": 3, "vec_env": "batched", "n_envs": 4, "net_arch": [16, 16],
+            "ppo": {"total_timesteps": 64, "learning_rate": 0.0003, "n_steps": 16,
+                    "batch_size": 32, "n_epochs": 1, "gamma": 0.99, "gae_lambda": 0.95,
+                    "clip_range": 0.2, "ent_coef": 0.0, "log_std_init": -0.5,
+                    "checkpoint_every": 64},
+            "eval": {"episodes": 2, "every": 64, "final_episodes": 2}}
+    config = tmp_path / "tiny.yaml"
+    config.write_text(yaml.safe_dump(tiny))
+    campaign = attack_campaign("adjacent_exit", "scripted", "zero-sum", seeds=2, config=config,
+                               cache=tmp_path / "cache", backend="ray", workers=2,
+                               held_out_episodes=4, log=lambda *_: None)
+    assert len(campaign.attacks) == 2
+    assert len({a.key for a in campaign.attacks}) == 2  # one cache entry per seed
+    assert all(a.path.is_file() for a in campaign.attacks)
+    i = campaign.attacks.index(campaign.best)
+    assert campaign.held_out_success[i] == min(campaign.held_out_success)
