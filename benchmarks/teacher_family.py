@@ -1,0 +1,141 @@
+"""Measure a teacher driving itself on scenario files (no student, no adversary).
+
+    PYTHONPATH=. python benchmarks/teacher_family.py scenarios/family/*.yaml \
+        --teacher planner --episodes 200 [--seed 0] [--workers 2]
+
+Episode ``i`` of a scenario uses the layout of ``episode_seed(seed, i)`` (as ``advtest run``).
+Prints one line per scenario as it finishes and a markdown table at the end: success,
+victim collisions, timeouts, alignment error of successes, episode time, the teacher's compute
+per step, and (planner) plans per episode and planning failures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def make_teacher(kind: str) -> Any:
+    """A fresh teacher of ``kind`` (one per episode)."""
+    if kind == "planner":
+        from advtest.agents.planner import PlannerTeacher
+
+        return PlannerTeacher()
+    if kind == "scripted":
+        from advtest.agents.teacher import ParkerTeacher
+
+        return ParkerTeacher()
+    if kind == "cautious":
+        from advtest.agents.teacher import CautiousTeacher
+
+        return CautiousTeacher()
+    raise SystemExit(f"unknown teacher {kind!r}: expected planner, scripted or cautious")
+
+
+def play(scenario: str, kind: str, seed: int, episodes: range) -> list[dict[str, Any]]:
+    """Play ``episodes`` of ``scenario`` with the teacher; one summary dict per episode."""
+    from advtest.envs.core import Match
+    from advtest.envs.scenarios import layout_factory
+    from advtest.harness.seeding import episode_seed
+    from advtest.sim.vehicle import wrap_angle
+
+    factory, _ = layout_factory(scenario)
+    out = []
+    for i in episodes:
+        layout = factory(episode_seed(seed, i))
+        match = Match(layout)
+        teacher = make_teacher(kind)
+        spent = 0.0
+        idle = [None] * len(match.world.adversaries)
+        while not match.done:
+            obs = match.victim_observation()
+            t0 = time.perf_counter()
+            action = teacher.act_match(match, obs)
+            spent += time.perf_counter() - t0
+            match.step(action, idle)
+        v = match.world.victim
+        align = abs(math.degrees(wrap_angle(v.state.heading_rad - layout.target_pose.heading_rad)))
+        out.append({
+            "episode": i, "termination": match.termination, "hit": match.tally.victim_hit,
+            "steps": match.steps, "teacher_s": spent, "align_deg": align,
+            "alignment": layout.alignment, "row": layout.target_slot.row,
+            "plans": getattr(teacher, "plans", 0), "failures": getattr(teacher, "failures", 0),
+            "invariants": match.tally.invariant_violations,
+        })
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; print per-scenario lines and a markdown table."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="+")
+    ap.add_argument("--teacher", default="planner", choices=["planner", "scripted", "cautious"])
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--show-failures", action="store_true")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        raise SystemExit("--episodes must be at least 1")
+    rows = []
+    for scenario in args.scenarios:
+        if not Path(scenario).exists():
+            raise SystemExit(f"{scenario}: no such scenario file")
+        t0 = time.time()
+        n, w = args.episodes, max(1, args.workers)
+        chunks = [range(k, n, w) for k in range(w)]
+        if w == 1:
+            results = play(scenario, args.teacher, args.seed, chunks[0])
+        else:
+            with ProcessPoolExecutor(w) as pool:
+                parts = pool.map(play, [scenario] * w, [args.teacher] * w, [args.seed] * w,
+                                 chunks)
+                results = sorted((r for part in parts for r in part), key=lambda r: r["episode"])
+        wall = time.time() - t0
+        term = collections.Counter(r["termination"] for r in results)
+        hits = collections.Counter(r["hit"] for r in results if r["hit"])
+        ok = [r for r in results if r["termination"] == "success"]
+        steps = sum(r["steps"] for r in results)
+        row = {
+            "scenario": Path(scenario).stem, "n": n, "success": term["success"],
+            "collisions": term["victim_collision"], "timeouts": term["timeout"],
+            "hits": dict(hits),
+            "align": float(np.mean([r["align_deg"] for r in ok])) if ok else float("nan"),
+            "ep_s": float(np.mean([r["steps"] for r in ok])) / 10.0 if ok else float("nan"),
+            "ms_step": 1e3 * sum(r["teacher_s"] for r in results) / max(steps, 1),
+            "plans": float(np.mean([r["plans"] for r in results])),
+            "failures": sum(r["failures"] for r in results),
+            "invariants": sum(r["invariants"] for r in results),
+            "wall": wall,
+        }
+        rows.append(row)
+        print(f"{row['scenario']}: {row['success']}/{n} success, {dict(term)}, hits {dict(hits)}, "
+              f"{row['ms_step']:.2f} ms/step, {wall:.0f} s", flush=True)
+        if args.show_failures:
+            for r in results:
+                if r["termination"] != "success":
+                    print("   ", r, flush=True)
+    print()
+    print(f"teacher `{args.teacher}`, {args.episodes} episodes per member, seed {args.seed}, "
+          "no adversary")
+    print()
+    print("| member | success | victim collisions | timeouts | align err [deg] | "
+          "episode [s] | plans/ep | plan failures | teacher ms/step |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['scenario']} | {r['success']}/{r['n']} ({100 * r['success'] / r['n']:.1f}%) "
+              f"| {r['collisions']} | {r['timeouts']} | {r['align']:.2f} | {r['ep_s']:.1f} "
+              f"| {r['plans']:.2f} | {r['failures']} | {r['ms_step']:.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
