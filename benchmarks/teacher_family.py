@@ -40,8 +40,13 @@ def make_teacher(kind: str) -> Any:
     raise SystemExit(f"unknown teacher {kind!r}: expected planner, scripted or cautious")
 
 
-def play(scenario: str, kind: str, seed: int, episodes: range) -> list[dict[str, Any]]:
-    """Play ``episodes`` of ``scenario`` with the teacher; one summary dict per episode."""
+def play(scenario: str, kind: str, seed: int, episodes: range, noise: float = 0.0
+         ) -> list[dict[str, Any]]:
+    """Play ``episodes`` of ``scenario`` with the teacher; one summary dict per episode.
+
+    With ``noise`` > 0 the car executes the teacher's action plus Gaussian noise of that
+    standard deviation per component (as DAgger's first rounds do), the teacher only labels.
+    """
     from advtest.envs.core import Match
     from advtest.envs.scenarios import layout_factory
     from advtest.harness.seeding import episode_seed
@@ -54,12 +59,15 @@ def play(scenario: str, kind: str, seed: int, episodes: range) -> list[dict[str,
         match = Match(layout)
         teacher = make_teacher(kind)
         spent = 0.0
+        rng = np.random.default_rng([seed, i, 7])
         idle = [None] * len(match.world.adversaries)
         while not match.done:
             obs = match.victim_observation()
             t0 = time.perf_counter()
             action = teacher.act_match(match, obs)
             spent += time.perf_counter() - t0
+            if noise > 0.0:
+                action = np.clip(action + rng.normal(0.0, noise, 4), -1.0, 1.0)
             match.step(action, idle)
         v = match.world.victim
         align = abs(math.degrees(wrap_angle(v.state.heading_rad - layout.target_pose.heading_rad)))
@@ -69,6 +77,7 @@ def play(scenario: str, kind: str, seed: int, episodes: range) -> list[dict[str,
             "alignment": layout.alignment, "row": layout.target_slot.row,
             "plans": getattr(teacher, "plans", 0), "failures": getattr(teacher, "failures", 0),
             "invariants": match.tally.invariant_violations,
+            "plan_s": list(getattr(teacher, "plan_times_s", [])),
         })
     return out
 
@@ -81,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--noise", type=float, default=0.0,
+                    help="std of Gaussian noise added to the executed action (teacher labels)")
     ap.add_argument("--show-failures", action="store_true")
     args = ap.parse_args(argv)
     if args.episodes < 1:
@@ -93,11 +104,11 @@ def main(argv: list[str] | None = None) -> int:
         n, w = args.episodes, max(1, args.workers)
         chunks = [range(k, n, w) for k in range(w)]
         if w == 1:
-            results = play(scenario, args.teacher, args.seed, chunks[0])
+            results = play(scenario, args.teacher, args.seed, chunks[0], args.noise)
         else:
             with ProcessPoolExecutor(w) as pool:
                 parts = pool.map(play, [scenario] * w, [args.teacher] * w, [args.seed] * w,
-                                 chunks)
+                                 chunks, [args.noise] * w)
                 results = sorted((r for part in parts for r in part), key=lambda r: r["episode"])
         wall = time.time() - t0
         term = collections.Counter(r["termination"] for r in results)
@@ -114,26 +125,30 @@ def main(argv: list[str] | None = None) -> int:
             "plans": float(np.mean([r["plans"] for r in results])),
             "failures": sum(r["failures"] for r in results),
             "invariants": sum(r["invariants"] for r in results),
+            "plan_max_s": max((t for r in results for t in r["plan_s"]), default=0.0),
+            "plan_med_s": float(np.median([t for r in results for t in r["plan_s"]] or [0.0])),
             "wall": wall,
         }
         rows.append(row)
         print(f"{row['scenario']}: {row['success']}/{n} success, {dict(term)}, hits {dict(hits)}, "
-              f"{row['ms_step']:.2f} ms/step, {wall:.0f} s", flush=True)
+              f"{row['ms_step']:.2f} ms/step, plan median {1e3 * row['plan_med_s']:.0f} ms "
+              f"max {1e3 * row['plan_max_s']:.0f} ms, {wall:.0f} s", flush=True)
         if args.show_failures:
             for r in results:
                 if r["termination"] != "success":
                     print("   ", r, flush=True)
     print()
     print(f"teacher `{args.teacher}`, {args.episodes} episodes per member, seed {args.seed}, "
-          "no adversary")
+          "no adversary" + (f", action noise {args.noise}" if args.noise else ""))
     print()
     print("| member | success | victim collisions | timeouts | align err [deg] | "
-          "episode [s] | plans/ep | plan failures | teacher ms/step |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "episode [s] | plans/ep | plan failures | teacher ms/step | plan median / max [ms] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scenario']} | {r['success']}/{r['n']} ({100 * r['success'] / r['n']:.1f}%) "
               f"| {r['collisions']} | {r['timeouts']} | {r['align']:.2f} | {r['ep_s']:.1f} "
-              f"| {r['plans']:.2f} | {r['failures']} | {r['ms_step']:.2f} |")
+              f"| {r['plans']:.2f} | {r['failures']} | {r['ms_step']:.2f} "
+              f"| {1e3 * r['plan_med_s']:.0f} / {1e3 * r['plan_max_s']:.0f} |")
     return 0
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -202,7 +203,7 @@ class PlannerConfig:
         runway_m: Length of the straight run into the slot that shots prefer.
     """
 
-    margins_m: tuple[float, ...] = (0.2, 0.12, 0.06)
+    margins_m: tuple[float, ...] = (0.2, 0.12, 0.06, 0.02)
     turn_radius_m: float | None = None
     xy_res_m: float = 0.3
     yaw_bins: int = 72
@@ -295,14 +296,16 @@ class HybridAStar:
         return float(self._hmap[i, j])
 
     # -- costs ------------------------------------------------------------------------------
-    def _pieces_cost(self, pieces: list[tuple[int, float, float]], direction0: int) -> float:
+    def _pieces_cost(self, pieces: list[tuple[int, float, float]], direction0: int,
+                     sign: int = 1) -> float:
+        """Cost of pieces; ``sign`` -1 when they are driven backwards (backward search)."""
         cfg = self.cfg
         cost, last = 0.0, direction0
         k_max = 1.0 / self.radius
         for d, kappa, length in pieces:
             if length <= 1e-6:
                 continue
-            cost += length * (cfg.reverse_cost if d < 0 else 1.0)
+            cost += length * (cfg.reverse_cost if d * sign < 0 else 1.0)
             cost += cfg.steer_cost * length * abs(kappa) / k_max
             if last != 0 and d != last:
                 cost += cfg.switch_cost
@@ -312,6 +315,15 @@ class HybridAStar:
     def _in_bounds(self, x: np.ndarray, y: np.ndarray) -> bool:
         xmin, ymin, xmax, ymax = self.bounds
         return bool(np.all((x > xmin) & (x < xmax) & (y > ymin) & (y < ymax)))
+
+    def _free(self, pieces: list[tuple[int, float, float]], start: tuple[float, float, float],
+              margin: float) -> bool:
+        legs = _sample_pieces(start, pieces, self.cfg.sample_m)
+        xs = np.concatenate([leg.x for leg in legs])
+        ys = np.concatenate([leg.y for leg in legs])
+        hs = np.concatenate([leg.heading for leg in legs])
+        return self._in_bounds(xs, ys) and not self.obs.collides(xs[1:], ys[1:], hs[1:],
+                                                                 margin).any()
 
     # -- Reeds-Shepp shots ------------------------------------------------------------------
     def _rs_candidates(self, start: tuple[float, float, float], goal: tuple[float, float, float]
@@ -326,29 +338,25 @@ class HybridAStar:
             out.append(pieces)
         return out
 
-    def _shot(self, start: tuple[float, float, float], direction0: int, margin: float
+    def _shot(self, node: tuple[float, float, float], direction0: int, margin: float,
+              target: tuple[float, float, float], runway_dirs: list[int], sign: int
               ) -> tuple[float, list[tuple[int, float, float]]] | None:
-        gx, gy, gh = self._goal
+        """The cheapest collision-free Reeds-Shepp completion from ``node`` to ``target``."""
+        gx, gy, gh = target
         options: list[tuple[float, list[tuple[int, float, float]]]] = []
-        for runway_dir in self._runway_dirs:
+        for runway_dir in runway_dirs:
             if runway_dir == 0:
-                for pieces in self._rs_candidates(start, (gx, gy, gh)):
-                    options.append((self._pieces_cost(pieces, direction0) + 2.0, pieces))
+                for pieces in self._rs_candidates(node, target):
+                    options.append((self._pieces_cost(pieces, direction0, sign) + 2.0, pieces))
                 continue
             r = self.cfg.runway_m
             pre = (gx - runway_dir * r * math.cos(gh), gy - runway_dir * r * math.sin(gh), gh)
-            for pieces in self._rs_candidates(start, pre):
+            for pieces in self._rs_candidates(node, pre):
                 pieces = pieces + [(runway_dir, 0.0, r)]
-                options.append((self._pieces_cost(pieces, direction0), pieces))
+                options.append((self._pieces_cost(pieces, direction0, sign), pieces))
         options.sort(key=lambda o: o[0])
-        for cost, pieces in options[:8]:
-            legs = _sample_pieces(start, pieces, self.cfg.sample_m)
-            xs = np.concatenate([leg.x for leg in legs])
-            ys = np.concatenate([leg.y for leg in legs])
-            hs = np.concatenate([leg.heading for leg in legs])
-            if not self._in_bounds(xs, ys):
-                continue
-            if not self.obs.collides(xs[1:], ys[1:], hs[1:], margin).any():
+        for cost, pieces in options[:6]:
+            if self._free(pieces, node, margin):
                 return cost, pieces
         return None
 
@@ -356,6 +364,10 @@ class HybridAStar:
     def plan(self, start: tuple[float, float, float], goal: tuple[float, float, float],
              direction0: int = 0, goal_direction: int = 0) -> Plan:
         """A path of rear-axle poses from ``start`` to ``goal``.
+
+        For each margin of ``config.margins_m`` in turn, it first searches backwards (from the
+        goal out of the slot, the constrained end, with shots to the start), then forwards
+        (from the start, with shots to the goal and its runway).
 
         Args:
             start: Rear-axle (x, y, heading) now.
@@ -366,21 +378,48 @@ class HybridAStar:
         Raises:
             PlanningError: No margin of ``config.margins_m`` gave a path.
         """
-        self._goal = goal
-        self._runway_dirs = [goal_direction] if goal_direction else [1, -1]
-        self._runway_dirs = self._runway_dirs + [0]
-        self._distance_map(goal[0], goal[1])
         total = 0
+        runway_dirs = ([goal_direction] if goal_direction else [1, -1]) + [0]
+        maps: dict[str, tuple[np.ndarray, float, tuple[float, float]]] = {}
         for margin in self.cfg.margins_m:
-            result = self._search(start, direction0, margin)
-            total += result[1]
-            if result[0] is not None:
-                return Plan(_sample_pieces(start, result[0], 0.1), margin, total)
+            # Backward: from the goal (after its runway, driven out of the slot).
+            self._use_map(maps, "start", start)
+            r = self.cfg.runway_m
+            for g in runway_dirs:
+                if g == 0:
+                    continue
+                pre = (goal[0] - g * r * math.cos(goal[2]), goal[1] - g * r * math.sin(goal[2]),
+                       goal[2])
+                runway = [(-g, 0.0, r)]
+                if not self._free(runway, goal, margin):
+                    continue
+                found, n = self._search(pre, -g, margin, start, [0], -1,
+                                        self.cfg.max_expansions // 2)
+                total += n
+                if found is not None:
+                    back = runway + found
+                    pieces = [(-d, kappa, length) for d, kappa, length in back[::-1]]
+                    return Plan(_sample_pieces(start, pieces, 0.1), margin, total)
+            # Forward: from the start, shots to the goal.
+            self._use_map(maps, "goal", goal)
+            found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
+                                    self.cfg.max_expansions // 2)
+            total += n
+            if found is not None:
+                return Plan(_sample_pieces(start, found, 0.1), margin, total)
         raise PlanningError(f"no collision-free path from {start} to {goal} "
                             f"after {total} expansions")
 
-    def _search(self, start: tuple[float, float, float], direction0: int, margin: float
-                ) -> tuple[list[tuple[int, float, float]] | None, int]:
+    def _use_map(self, maps: dict[str, Any], name: str, to: tuple[float, float, float]) -> None:
+        if name not in maps:
+            self._distance_map(to[0], to[1])
+            maps[name] = (self._hmap, self._hres, self._horigin)
+        self._hmap, self._hres, self._horigin = maps[name]
+
+    def _search(self, start: tuple[float, float, float], direction0: int, margin: float,
+                target: tuple[float, float, float], runway_dirs: list[int], sign: int,
+                max_expansions: int) -> tuple[list[tuple[int, float, float]] | None, int]:
+        """Hybrid A* from ``start`` to ``target``; ``sign`` -1 for a backward search."""
         cfg = self.cfg
         res, bins = cfg.xy_res_m, cfg.yaw_bins
         k_max = 1.0 / self.radius
@@ -400,7 +439,8 @@ class HybridAStar:
         prims = self._prims
         t = self._t
         n_t = len(t)
-        while heap and expansions < cfg.max_expansions:
+        xmin, ymin, xmax, ymax = self.bounds
+        while heap and expansions < max_expansions:
             _, ni = heapq.heappop(heap)
             x, y, h, d0, k0, g, _, _ = nodes[ni]
             kk = key(x, y, h)
@@ -409,8 +449,8 @@ class HybridAStar:
             closed.add(kk)
             expansions += 1
             hdist = self.heuristic(x, y)
-            if hdist < cfg.shot_within_m and (expansions % 3 == 1 or hdist < 6.0):
-                shot = self._shot((x, y, h), d0, margin)
+            if hdist < cfg.shot_within_m and (expansions <= 10 or expansions % 4 == 1):
+                shot = self._shot((x, y, h), d0, margin, target, runway_dirs, sign)
                 if shot is not None:
                     return self._backtrack(nodes, ni) + shot[1], expansions
             # All primitives at once.
@@ -420,7 +460,6 @@ class HybridAStar:
             for p, (d, kappa) in enumerate(prims):
                 xs[p], ys[p], hs[p] = arc_samples(x, y, h, d, kappa, t)
             hit = self.obs.collides(xs, ys, hs, margin).any(axis=1)
-            xmin, ymin, xmax, ymax = self.bounds
             for p, (d, kappa) in enumerate(prims):
                 if hit[p]:
                     continue
@@ -430,7 +469,7 @@ class HybridAStar:
                 nk = key(ex, ey, eh)
                 if nk in closed:
                     continue
-                cost = cfg.step_m * (cfg.reverse_cost if d < 0 else 1.0)
+                cost = cfg.step_m * (cfg.reverse_cost if d * sign < 0 else 1.0)
                 cost += cfg.steer_cost * cfg.step_m * abs(kappa) / k_max
                 cost += cfg.steer_change_cost * abs(kappa - k0) / k_max
                 if d0 != 0 and d != d0:
@@ -577,12 +616,15 @@ class PlannerTeacher:
         stuck_s: Replan after this long without progress (not yielding).
         cruise_m_s: Top speed along the aisle.
         arc_m_s: Top speed on arcs.
+        replan_every_s: At most one replan for being off the path, blocked or stuck per this
+            long (a failed plan waits 1 s in any case).
     """
 
     def __init__(self, config: PlannerConfig | None = None, *,
                  cautious: CautiousTeacher | None = None, replan_lateral_m: float = 0.35,
                  replan_heading_deg: float = 12.0, stuck_s: float = 4.0,
-                 cruise_m_s: float = 2.0, arc_m_s: float = 1.0) -> None:
+                 cruise_m_s: float = 2.0, arc_m_s: float = 1.0,
+                 replan_every_s: float = 1.0) -> None:
         self.config = config or PlannerConfig()
         self.cautious = cautious or CautiousTeacher()
         self.replan_lateral = replan_lateral_m
@@ -593,11 +635,15 @@ class PlannerTeacher:
         self.plan: Plan | None = None
         self.plans = 0
         self.failures = 0
+        #: Wall time of each planning call [s] (for the benchmark).
+        self.plan_times_s: list[float] = []
         self._quiet = 10**9
         self._since_progress = 0
         self._best_remaining = math.inf
         self._wait_replan = 0
         self._adversary_poses: list[tuple[float, float, float]] | None = None
+        self.replan_every_s = replan_every_s
+        self._cooldown = 0
 
     # -- planning ---------------------------------------------------------------------------
     def _replan(self, match: Any) -> None:
@@ -615,6 +661,7 @@ class PlannerTeacher:
         goal_direction = 1 if layout.alignment == "front" else -1
         self.plans += 1
         self._adversary_poses = [(p.x_m, p.y_m, p.heading_rad) for p in adversaries]
+        t0 = time.perf_counter()
         try:
             self.plan = planner.plan((s.rear_x_m, s.rear_y_m, s.heading_rad), goal,
                                      direction0, goal_direction)
@@ -623,6 +670,8 @@ class PlannerTeacher:
             self.plan, self.tracker = None, None
             self._wait_replan = 10
             return
+        finally:
+            self.plan_times_s.append(time.perf_counter() - t0)
         self.tracker = PathTracker(self.plan.legs, layout.victim_params, world.dt_s,
                                    self.cruise, self.arc)
         self._since_progress = 0
@@ -634,6 +683,25 @@ class PlannerTeacher:
         for a, (x, y, h) in zip(match.world.adversaries, self._adversary_poses, strict=True):
             p = a.centre_pose()
             if math.hypot(p.x_m - x, p.y_m - y) > 0.2 or abs(wrap_angle(p.heading_rad - h)) > 0.1:
+                return True
+        return False
+
+    def _path_blocked(self, match: Any) -> bool:
+        """Whether an adversary, where it is now, touches the rest of the path."""
+        assert self.tracker is not None
+        layout = match.layout
+        ap = layout.adversary_params
+        boxes = [Box(p.x_m, p.y_m, ap.length_m, ap.width_m, p.heading_rad)
+                 for p in (a.centre_pose() for a in match.world.adversaries)]
+        if not boxes:
+            return False
+        obstacles = Obstacles(boxes, layout.victim_params)
+        tr = self.tracker
+        for k in range(tr.leg_index, len(tr.legs)):
+            leg = tr.legs[k]
+            start = tr.near if k == tr.leg_index else 0
+            if obstacles.collides(leg.x[start::2], leg.y[start::2], leg.heading[start::2],
+                                  0.05).any():
                 return True
         return False
 
@@ -673,9 +741,17 @@ class PlannerTeacher:
         elif not tr.finished:
             self._since_progress += 1
         stuck = self._since_progress * world.dt_s > self.stuck_s
-        if off or moved or stuck:
-            if abs(s.speed_m_s) > 0.05:
-                return from_controls(0.0, 1.0, s.steer_rad / s_max(world), s.reverse)
+        # At the end of the path but not parked (pushed off by noise or a student): try again.
+        stuck = stuck or (tr.finished and abs(s.speed_m_s) < 0.05 and not match.is_parked())
+        blocked = moved and self._path_blocked(match)
+        if moved and not blocked:
+            self._adversary_poses = [(p.x_m, p.y_m, p.heading_rad)
+                                     for p in (a.centre_pose() for a in world.adversaries)]
+        self._cooldown -= 1
+        if (off or blocked or stuck) and self._cooldown <= 0:
+            # Replan from where the car is, moving or not (a DAgger student drifts off the
+            # teacher's path: its labels must keep steering it back, not just brake).
+            self._cooldown = max(1, round(self.replan_every_s / world.dt_s))
             self._replan(match)
             if self.tracker is None:
                 return from_controls(0.0, 1.0, 0.0, s.reverse)
@@ -684,7 +760,3 @@ class PlannerTeacher:
                                                   s.speed_m_s, s.steer_rad)
         return from_controls(throttle, brake, steer, reverse)
 
-
-def s_max(world: Any) -> float:
-    """The victim's steering limit [rad]."""
-    return float(world.victim.params.max_steer_rad)
