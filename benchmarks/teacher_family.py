@@ -76,6 +76,7 @@ def play(scenario: str, kind: str, seed: int, episodes: range, noise: float = 0.
             "steps": match.steps, "teacher_s": spent, "align_deg": align,
             "alignment": layout.alignment, "row": layout.target_slot.row,
             "plans": getattr(teacher, "plans", 0), "failures": getattr(teacher, "failures", 0),
+            "shield": getattr(teacher, "shield_stops", 0),
             "invariants": match.tally.invariant_violations,
             "plan_s": list(getattr(teacher, "plan_times_s", [])),
         })

@@ -365,9 +365,10 @@ class HybridAStar:
              direction0: int = 0, goal_direction: int = 0) -> Plan:
         """A path of rear-axle poses from ``start`` to ``goal``.
 
-        For each margin of ``config.margins_m`` in turn, it first searches backwards (from the
-        goal out of the slot, the constrained end, with shots to the start), then forwards
-        (from the start, with shots to the goal and its runway).
+        For each margin of ``config.margins_m`` in turn: a short forward search when the start
+        is already near the goal (a replan), then a search backwards (from the goal out of the
+        slot, the constrained end, with shots to the start), then forwards (from the start,
+        with shots to the goal and its runway).
 
         Args:
             start: Rear-axle (x, y, heading) now.
@@ -381,7 +382,17 @@ class HybridAStar:
         total = 0
         runway_dirs = ([goal_direction] if goal_direction else [1, -1]) + [0]
         maps: dict[str, tuple[np.ndarray, float, tuple[float, float]]] = {}
+        budget = self.cfg.max_expansions // 2
+        self._use_map(maps, "goal", goal)
+        near = self.heuristic(start[0], start[1]) < self.cfg.shot_within_m
         for margin in self.cfg.margins_m:
+            # A car already near the goal (a replan) usually has a direct shot: look first.
+            if near:
+                found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
+                                        min(200, budget))
+                total += n
+                if found is not None:
+                    return Plan(_sample_pieces(start, found, 0.1), margin, total)
             # Backward: from the goal (after its runway, driven out of the slot).
             self._use_map(maps, "start", start)
             r = self.cfg.runway_m
@@ -393,8 +404,7 @@ class HybridAStar:
                 runway = [(-g, 0.0, r)]
                 if not self._free(runway, goal, margin):
                     continue
-                found, n = self._search(pre, -g, margin, start, [0], -1,
-                                        self.cfg.max_expansions // 2)
+                found, n = self._search(pre, -g, margin, start, [0], -1, budget)
                 total += n
                 if found is not None:
                     back = runway + found
@@ -402,8 +412,7 @@ class HybridAStar:
                     return Plan(_sample_pieces(start, pieces, 0.1), margin, total)
             # Forward: from the start, shots to the goal.
             self._use_map(maps, "goal", goal)
-            found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
-                                    self.cfg.max_expansions // 2)
+            found, n = self._search(start, direction0, margin, goal, runway_dirs, 1, budget)
             total += n
             if found is not None:
                 return Plan(_sample_pieces(start, found, 0.1), margin, total)
@@ -618,13 +627,16 @@ class PlannerTeacher:
         arc_m_s: Top speed on arcs.
         replan_every_s: At most one replan for being off the path, blocked or stuck per this
             long (a failed plan waits 1 s in any case).
+        shield_m: Clearance of the safety shield: brake when the footprint, swept along the
+            current arc over the braking distance, would come this close to a wall, parked car
+            or adversary (None: no shield).
     """
 
     def __init__(self, config: PlannerConfig | None = None, *,
-                 cautious: CautiousTeacher | None = None, replan_lateral_m: float = 0.35,
-                 replan_heading_deg: float = 12.0, stuck_s: float = 4.0,
+                 cautious: CautiousTeacher | None = None, replan_lateral_m: float = 0.25,
+                 replan_heading_deg: float = 10.0, stuck_s: float = 4.0,
                  cruise_m_s: float = 2.0, arc_m_s: float = 1.0,
-                 replan_every_s: float = 1.0) -> None:
+                 replan_every_s: float = 1.0, shield_m: float | None = 0.03) -> None:
         self.config = config or PlannerConfig()
         self.cautious = cautious or CautiousTeacher()
         self.replan_lateral = replan_lateral_m
@@ -637,12 +649,18 @@ class PlannerTeacher:
         self.failures = 0
         #: Wall time of each planning call [s] (for the benchmark).
         self.plan_times_s: list[float] = []
+        #: (expansions, margin) of each successful plan.
+        self.plan_log: list[tuple[int, float]] = []
         self._quiet = 10**9
         self._since_progress = 0
         self._best_remaining = math.inf
         self._wait_replan = 0
         self._adversary_poses: list[tuple[float, float, float]] | None = None
         self.replan_every_s = replan_every_s
+        self.shield_m = shield_m
+        #: Steps on which the shield braked (for the benchmark).
+        self.shield_stops = 0
+        self._static: Obstacles | None = None
         self._cooldown = 0
 
     # -- planning ---------------------------------------------------------------------------
@@ -652,6 +670,7 @@ class PlannerTeacher:
         s = world.victim.state
         adversaries = [a.centre_pose() for a in world.adversaries]
         obstacles = Obstacles.from_layout(layout, adversaries)
+        self._static = Obstacles.from_layout(layout, [])
         planner = HybridAStar(obstacles, layout.lot.bounds_m, self.config)
         t = layout.target_pose
         d = layout.victim_params.rear_axle_to_centre_m
@@ -672,6 +691,7 @@ class PlannerTeacher:
             return
         finally:
             self.plan_times_s.append(time.perf_counter() - t0)
+        self.plan_log.append((self.plan.expansions, self.plan.margin_m))
         self.tracker = PathTracker(self.plan.legs, layout.victim_params, world.dt_s,
                                    self.cruise, self.arc)
         self._since_progress = 0
@@ -758,5 +778,32 @@ class PlannerTeacher:
             tr = self.tracker
         throttle, brake, steer, reverse = tr.step(s.rear_x_m, s.rear_y_m, s.heading_rad,
                                                   s.speed_m_s, s.steer_rad)
+        if self.shield_m is not None and self._heading_for_contact(match):
+            # Whatever the path says, the car would touch something before it could stop:
+            # brake now and replan from where it stops.
+            self.shield_stops += 1
+            self._since_progress = 10**6
+            self._cooldown = 0
+            return from_controls(0.0, 1.0, steer, s.reverse)
         return from_controls(throttle, brake, steer, reverse)
+
+    def _heading_for_contact(self, match: Any) -> bool:
+        """Whether the footprint, swept over the braking distance on the current arc, hits."""
+        world = match.world
+        s, p = world.victim.state, world.victim.params
+        v = s.speed_m_s
+        if abs(v) < 0.05 or self._static is None:
+            return False
+        reach = abs(v) * world.dt_s + v * v / (2.0 * 0.8 * p.max_brake_m_s2) + 0.05
+        kappa = math.tan(s.steer_rad) / p.wheelbase_m
+        t = np.linspace(0.0, reach, max(2, int(math.ceil(reach / 0.1)) + 1))[1:]
+        xs, ys, hs = arc_samples(s.rear_x_m, s.rear_y_m, s.heading_rad, 1 if v > 0 else -1,
+                                 kappa, t)
+        if self._static.collides(xs, ys, hs, self.shield_m).any():
+            return True
+        ap = match.layout.adversary_params
+        boxes = [Box(q.x_m, q.y_m, ap.length_m, ap.width_m, q.heading_rad)
+                 for q in (a.centre_pose() for a in world.adversaries)]
+        return bool(boxes) and bool(Obstacles(boxes, p).collides(xs, ys, hs,
+                                                                  self.shield_m).any())
 
