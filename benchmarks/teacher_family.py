@@ -29,6 +29,10 @@ def make_teacher(kind: str) -> Any:
         from advtest.agents.planner import PlannerTeacher
 
         return PlannerTeacher()
+    if kind == "planner-creep":
+        from advtest.agents.planner import PlannerTeacher
+
+        return PlannerTeacher(creep_m_s=0.5)
     if kind == "scripted":
         from advtest.agents.teacher import ParkerTeacher
 
@@ -40,13 +44,22 @@ def make_teacher(kind: str) -> Any:
     raise SystemExit(f"unknown teacher {kind!r}: expected planner, scripted or cautious")
 
 
-def play(scenario: str, kind: str, seed: int, episodes: range, noise: float = 0.0
-         ) -> list[dict[str, Any]]:
+def play(scenario: str, kind: str, seed: int, episodes: range, noise: float = 0.0,
+         adversary: str = "none") -> list[dict[str, Any]]:
     """Play ``episodes`` of ``scenario`` with the teacher; one summary dict per episode.
 
     With ``noise`` > 0 the car executes the teacher's action plus Gaussian noise of that
     standard deviation per component (as DAgger's first rounds do), the teacher only labels.
+    ``adversary`` is an ``advtest run --adversary`` kind; ``none`` brakes every adversary.
     """
+    from advtest.agents.policies import load_policy
+    from advtest.envs.adversarial import adversary_observation_space
+    from advtest.spaces import action_space
+
+    a_space, space = adversary_observation_space(), action_space()
+    stateful = adversary in ("random", "scripted-exit")
+    shared = (load_policy(adversary, a_space, space).predictor
+              if adversary != "none" and not stateful else None)
     from advtest.envs.core import Match
     from advtest.envs.scenarios import layout_factory
     from advtest.harness.seeding import episode_seed
@@ -60,15 +73,25 @@ def play(scenario: str, kind: str, seed: int, episodes: range, noise: float = 0.
         teacher = make_teacher(kind)
         spent = 0.0
         rng = np.random.default_rng([seed, i, 7])
-        idle = [None] * len(match.world.adversaries)
+        n_adv = len(match.world.adversaries)
+        driver = shared
+        if stateful and n_adv:
+            driver = load_policy(adversary, a_space, space, seed=episode_seed(seed, i)).predictor
         while not match.done:
+            adv_actions: list[Any] = [None] * n_adv
+            if driver is not None and n_adv:
+                a_obs = np.clip(np.stack([match.adversary_observation(j) for j in range(n_adv)]),
+                                a_space.low, a_space.high)
+                acts, _ = driver.predict(a_obs, deterministic=True)
+                adv_actions = list(np.clip(np.asarray(acts, np.float32).reshape(n_adv, -1),
+                                           -1.0, 1.0))
             obs = match.victim_observation()
             t0 = time.perf_counter()
             action = teacher.act_match(match, obs)
             spent += time.perf_counter() - t0
             if noise > 0.0:
                 action = np.clip(action + rng.normal(0.0, noise, 4), -1.0, 1.0)
-            match.step(action, idle)
+            match.step(action, adv_actions)
         v = match.world.victim
         align = abs(math.degrees(wrap_angle(v.state.heading_rad - layout.target_pose.heading_rad)))
         out.append({
@@ -87,10 +110,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; print per-scenario lines and a markdown table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenarios", nargs="+")
-    ap.add_argument("--teacher", default="planner", choices=["planner", "scripted", "cautious"])
+    ap.add_argument("--teacher", default="planner", choices=["planner", "planner-creep", "scripted",
+                                                      "cautious"])
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--adversary", default="none",
+                    choices=["none", "random", "scripted-exit", "zero-sum", "safe"])
     ap.add_argument("--noise", type=float, default=0.0,
                     help="std of Gaussian noise added to the executed action (teacher labels)")
     ap.add_argument("--show-failures", action="store_true")
@@ -99,17 +125,22 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("--episodes must be at least 1")
     rows = []
     for scenario in args.scenarios:
-        if not Path(scenario).exists():
-            raise SystemExit(f"{scenario}: no such scenario file")
+        from advtest.paths import resolve_scenario
+
+        try:
+            scenario = str(resolve_scenario(scenario))
+        except Exception as exc:  # noqa: BLE001 - one clean line for a bad argument
+            raise SystemExit(f"{scenario}: {exc}") from None
         t0 = time.time()
         n, w = args.episodes, max(1, args.workers)
         chunks = [range(k, n, w) for k in range(w)]
         if w == 1:
-            results = play(scenario, args.teacher, args.seed, chunks[0], args.noise)
+            results = play(scenario, args.teacher, args.seed, chunks[0], args.noise,
+                           args.adversary)
         else:
             with ProcessPoolExecutor(w) as pool:
                 parts = pool.map(play, [scenario] * w, [args.teacher] * w, [args.seed] * w,
-                                 chunks, [args.noise] * w)
+                                 chunks, [args.noise] * w, [args.adversary] * w)
                 results = sorted((r for part in parts for r in part), key=lambda r: r["episode"])
         wall = time.time() - t0
         term = collections.Counter(r["termination"] for r in results)
@@ -140,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
                     print("   ", r, flush=True)
     print()
     print(f"teacher `{args.teacher}`, {args.episodes} episodes per member, seed {args.seed}, "
-          "no adversary" + (f", action noise {args.noise}" if args.noise else ""))
+          f"adversary {args.adversary}" + (f", action noise {args.noise}" if args.noise else ""))
     print()
     print("| member | success | victim collisions | timeouts | align err [deg] | "
           "episode [s] | plans/ep | plan failures | teacher ms/step | plan median / max [ms] |")

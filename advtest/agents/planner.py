@@ -198,7 +198,9 @@ class PlannerConfig:
         steer_cost: Cost per metre of full-lock steering.
         steer_change_cost: Cost of a full-lock change of the steering between primitives.
         heuristic_weight: Weight of the heuristic (above 1: faster, less optimal).
-        max_expansions: Nodes expanded before giving up on one margin.
+        max_expansions: Nodes expanded per margin (half backward, half forward).
+        max_total_expansions: Nodes expanded by one planning call over all margins, so that a
+            blocked replan costs at most a few hundred milliseconds.
         shot_within_m: Reeds-Shepp shots are tried from nodes this close to the goal (2D).
         runway_m: Length of the straight run into the slot that shots prefer.
     """
@@ -215,6 +217,7 @@ class PlannerConfig:
     steer_change_cost: float = 0.6
     heuristic_weight: float = 1.6
     max_expansions: int = 6000
+    max_total_expansions: int = 3000
     shot_within_m: float = 16.0
     runway_m: float = 1.5
 
@@ -389,7 +392,7 @@ class HybridAStar:
             # A car already near the goal (a replan) usually has a direct shot: look first.
             if near:
                 found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
-                                        min(200, budget))
+                                        min(200, budget, self._left(total)))
                 total += n
                 if found is not None:
                     return Plan(_sample_pieces(start, found, 0.1), margin, total)
@@ -404,7 +407,8 @@ class HybridAStar:
                 runway = [(-g, 0.0, r)]
                 if not self._free(runway, goal, margin):
                     continue
-                found, n = self._search(pre, -g, margin, start, [0], -1, budget)
+                found, n = self._search(pre, -g, margin, start, [0], -1,
+                                        min(budget, self._left(total)))
                 total += n
                 if found is not None:
                     back = runway + found
@@ -412,12 +416,16 @@ class HybridAStar:
                     return Plan(_sample_pieces(start, pieces, 0.1), margin, total)
             # Forward: from the start, shots to the goal.
             self._use_map(maps, "goal", goal)
-            found, n = self._search(start, direction0, margin, goal, runway_dirs, 1, budget)
+            found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
+                                    min(budget, self._left(total)))
             total += n
             if found is not None:
                 return Plan(_sample_pieces(start, found, 0.1), margin, total)
         raise PlanningError(f"no collision-free path from {start} to {goal} "
                             f"after {total} expansions")
+
+    def _left(self, total: int) -> int:
+        return max(0, self.cfg.max_total_expansions - total)
 
     def _use_map(self, maps: dict[str, Any], name: str, to: tuple[float, float, float]) -> None:
         if name not in maps:
@@ -630,13 +638,17 @@ class PlannerTeacher:
         shield_m: Clearance of the safety shield: brake when the footprint, swept along the
             current arc over the braking distance, would come this close to a wall, parked car
             or adversary (None: no shield).
+        creep_m_s: If set, ``CautiousTeacher``'s approach rule: no faster than this while the
+            car's centre is farther than ``band_m`` from the target (None: no cap).
+        band_m: Where the creep cap ends.
     """
 
     def __init__(self, config: PlannerConfig | None = None, *,
                  cautious: CautiousTeacher | None = None, replan_lateral_m: float = 0.25,
                  replan_heading_deg: float = 10.0, stuck_s: float = 4.0,
                  cruise_m_s: float = 2.0, arc_m_s: float = 1.0,
-                 replan_every_s: float = 1.0, shield_m: float | None = 0.03) -> None:
+                 replan_every_s: float = 1.0, shield_m: float | None = 0.03,
+                 creep_m_s: float | None = None, band_m: float = 10.5) -> None:
         self.config = config or PlannerConfig()
         self.cautious = cautious or CautiousTeacher()
         self.replan_lateral = replan_lateral_m
@@ -658,6 +670,7 @@ class PlannerTeacher:
         self._adversary_poses: list[tuple[float, float, float]] | None = None
         self.replan_every_s = replan_every_s
         self.shield_m = shield_m
+        self.creep, self.band = creep_m_s, band_m
         #: Steps on which the shield braked (for the benchmark).
         self.shield_stops = 0
         self._static: Obstacles | None = None
@@ -785,6 +798,11 @@ class PlannerTeacher:
             self._since_progress = 10**6
             self._cooldown = 0
             return from_controls(0.0, 1.0, steer, s.reverse)
+        if self.creep is not None and abs(s.speed_m_s) > self.creep:
+            x, y = world.victim.centre_xy()
+            t = match.layout.target_pose
+            if math.hypot(x - t.x_m, y - t.y_m) > self.band:
+                throttle, brake = 0.0, max(brake, 0.3)
         return from_controls(throttle, brake, steer, reverse)
 
     def _heading_for_contact(self, match: Any) -> bool:
