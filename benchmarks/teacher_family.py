@@ -125,12 +125,13 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("--episodes must be at least 1")
     rows = []
     for scenario in args.scenarios:
-        from advtest.paths import resolve_scenario
+        from advtest.envs.scenarios import layout_factory
+        from advtest.scenario.errors import ScenarioError
 
         try:
-            scenario = str(resolve_scenario(scenario))
-        except Exception as exc:  # noqa: BLE001 - one clean line for a bad argument
-            raise SystemExit(f"{scenario}: {exc}") from None
+            layout_factory(scenario)
+        except ScenarioError as exc:  # one clean line for a bad argument
+            raise SystemExit(str(exc).splitlines()[0]) from None
         t0 = time.time()
         n, w = args.episodes, max(1, args.workers)
         chunks = [range(k, n, w) for k in range(w)]
@@ -174,13 +175,15 @@ def main(argv: list[str] | None = None) -> int:
           f"adversary {args.adversary}" + (f", action noise {args.noise}" if args.noise else ""))
     print()
     print("| member | success | victim collisions | timeouts | align err [deg] | "
-          "episode [s] | plans/ep | plan failures | teacher ms/step | plan median / max [ms] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "episode [s] | plans/ep | plan failures | teacher ms/step | plan median / max [ms] | "
+          "invariant violations |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scenario']} | {r['success']}/{r['n']} ({100 * r['success'] / r['n']:.1f}%) "
               f"| {r['collisions']} | {r['timeouts']} | {r['align']:.2f} | {r['ep_s']:.1f} "
               f"| {r['plans']:.2f} | {r['failures']} | {r['ms_step']:.2f} "
-              f"| {1e3 * r['plan_med_s']:.0f} / {1e3 * r['plan_max_s']:.0f} |")
+              f"| {1e3 * r['plan_med_s']:.0f} / {1e3 * r['plan_max_s']:.0f} "
+              f"| {r['invariants']} |")
     return 0
 
 
