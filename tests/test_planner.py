@@ -128,7 +128,8 @@ def test_reeds_shepp_pieces_reach_the_goal() -> None:
             end = legs[-1]
             assert math.hypot(end.x[-1] - goal[0], end.y[-1] - goal[1]) < 0.02
             assert abs(math.remainder(end.heading[-1] - goal[2], 2 * math.pi)) < 0.01
-            assert all(leg.direction != nxt.direction for leg, nxt in zip(legs, legs[1:], strict=False))
+            directions = [leg.direction for leg in legs]
+            assert all(a != b for a, b in zip(directions, directions[1:], strict=False))
 
 
 # -- search ---------------------------------------------------------------------------------
