@@ -187,7 +187,8 @@ class PlannerConfig:
     """Hybrid A* settings (lengths in metres, angles in radians).
 
     Attributes:
-        margins_m: Footprint clearances tried in turn (the next one when planning fails).
+        margins_m: Footprint clearances tried in turn (the next one when planning fails); those
+            that the start or goal pose itself violates are skipped.
         turn_radius_m: Smallest radius planned (None: 5% above the car's minimum radius).
         xy_res_m: Cell size of the search.
         yaw_bins: Heading cells per turn.
@@ -205,7 +206,7 @@ class PlannerConfig:
         runway_m: Length of the straight run into the slot that shots prefer.
     """
 
-    margins_m: tuple[float, ...] = (0.2, 0.12, 0.06, 0.02)
+    margins_m: tuple[float, ...] = (0.2, 0.12, 0.06, 0.02, 0.0)
     turn_radius_m: float | None = None
     xy_res_m: float = 0.3
     yaw_bins: int = 72
@@ -388,7 +389,12 @@ class HybridAStar:
         budget = self.cfg.max_expansions // 2
         self._use_map(maps, "goal", goal)
         near = self.heuristic(start[0], start[1]) < self.cfg.shot_within_m
-        for margin in self.cfg.margins_m:
+        # A margin that the start or the goal already violates cannot be met by any path (and
+        # would spend the whole budget finding that out): only the others are tried.
+        ends = np.array([start, goal])
+        margins = [m for m in self.cfg.margins_m
+                   if not self.obs.collides(ends[:, 0], ends[:, 1], ends[:, 2], m).any()]
+        for margin in margins:
             # A car already near the goal (a replan) usually has a direct shot: look first.
             if near:
                 found, n = self._search(start, direction0, margin, goal, runway_dirs, 1,
@@ -634,7 +640,7 @@ class PlannerTeacher:
         cruise_m_s: Top speed along the aisle.
         arc_m_s: Top speed on arcs.
         replan_every_s: At most one replan for being off the path, blocked or stuck per this
-            long (a failed plan waits 1 s in any case).
+            long (after a failed plan it waits 1 s, doubling up to 8 s while plans fail).
         shield_m: Clearance of the safety shield: brake when the footprint, swept along the
             current arc over the braking distance, would come this close to a wall, parked car
             or adversary (None: no shield).
@@ -667,6 +673,7 @@ class PlannerTeacher:
         self._since_progress = 0
         self._best_remaining = math.inf
         self._wait_replan = 0
+        self._backoff_s = 0.0
         self._adversary_poses: list[tuple[float, float, float]] | None = None
         self.replan_every_s = replan_every_s
         self.shield_m = shield_m
@@ -700,11 +707,14 @@ class PlannerTeacher:
         except PlanningError:
             self.failures += 1
             self.plan, self.tracker = None, None
-            self._wait_replan = 10
+            # Retry after 1 s, doubling up to 8 s while planning keeps failing.
+            self._backoff_s = min(8.0, 2.0 * self._backoff_s) if self._backoff_s else 1.0
+            self._wait_replan = max(1, round(self._backoff_s / world.dt_s))
             return
         finally:
             self.plan_times_s.append(time.perf_counter() - t0)
         self.plan_log.append((self.plan.expansions, self.plan.margin_m))
+        self._backoff_s = 0.0
         self.tracker = PathTracker(self.plan.legs, layout.victim_params, world.dt_s,
                                    self.cruise, self.arc)
         self._since_progress = 0
