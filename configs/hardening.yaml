@@ -1,9 +1,10 @@
-# Victim hardening by DAgger from a cautious, privileged teacher (advtest/agents/teacher.py):
+# Victim hardening by DAgger from the planning teacher (advtest/agents/planner.py, privileged:
+# it plans around the parked cars and the adversaries it sees, and yields like the cautious one):
 # round 0 the teacher drives (with action noise) in every condition of the mix, later rounds the
 # student drives and the teacher labels; the student starts from the shipped victim and is
 # fitted to all data so far after every round. The best round (nominal success >= the floor) is
 # kept. PPO fine-tuning did not work here (configs/hardening_ppo.yaml, docs/study_notes.md).
-# advtest train victim --init policies/victim.zip --against safe,zero-sum,random,none --out policies/victim_hardened.zip
+# advtest train victim --init policies/victim.zip --against safe,zero-sum,random,scripted-exit,none --out policies/victim_hardened.zip
 method: dagger
 seed: 21
 nominal_scenario: nominal
@@ -13,7 +14,7 @@ adversary_weight: 1
 nominal_floor: 0.95
 adversary_config: configs/adversary_harden_round.yaml
 torch_threads: 2
-teacher: {creep_m_s: 0.5, band_m: 10.5, settle_s: 0.5, intrusion_m: 0.2}
+teacher: {kind: planner}     # the planning teacher (advtest/agents/planner.py, docs/teacher.md)
 dagger:
   demo_episodes: 400          # round 0: teacher drives, spread over the conditions
   action_noise: [0.15, 0.15, 0.25, 0.0]
