@@ -110,38 +110,3 @@ policies:
       collisions_env: 0.002
       block_time_steps: 12.756
       timeout_rate: 0.0
-  victim_hardened.zip:
-    sha256: 9516d7e9b3a3b394a236814388aee89785f246a04867bdb668483b86d0bda1a4
-    algorithm: PPO
-    advtest_version: 0.1.0
-    stable_baselines3: 2.9.2
-    torch: 2.13.0+cpu
-    commit: c31f4276ebaf5ef251270e3e2280b274ad94e2ca
-    created: '2026-12-13T22:38:07+00:00'
-    role: victim
-    env_id: advtest/Parking-v0
-    command: advtest train victim --init policies/victim.zip --against safe,zero-sum,random,none
-      --config configs/hardening.yaml --out policies/victim_hardened.zip
-    init: policies/victim.zip
-    against:
-    - safe
-    - zero-sum
-    - random
-    - none
-    config: configs/hardening.yaml
-    method: dagger
-    teacher:
-      class: advtest.agents.teacher.CautiousTeacher
-      creep_m_s: 0.5
-      band_m: 10.5
-      settle_s: 0.5
-      intrusion_m: 0.2
-    env_steps: 1056883
-    wall_time_s: 703.7
-    best_round: 4
-    curve: reports/training/victim_hardened_curve.csv
-    eval_500:
-      safe: 0.932
-      zero-sum: 0.76
-      random: 0.98
-      none: 0.982

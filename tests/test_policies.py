@@ -188,7 +188,10 @@ def shipped(tmp_path: Path, zips: dict[str, Path], monkeypatch: pytest.MonkeyPat
 
 
 def _write_manifest(folder: Path, sha: str, **extra: object) -> None:
-    entry = {"sha256": sha, "algorithm": "PPO", "net_arch": SMALL_ARCH, **extra}
+    from advtest.spaces import ENV_VERSION
+
+    entry = {"sha256": sha, "algorithm": "PPO", "net_arch": SMALL_ARCH,
+             "env_version": ENV_VERSION, **extra}
     (folder / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": {"victim.zip": entry}}),
                                           encoding="utf-8")
 
@@ -461,10 +464,14 @@ def test_shipped_adversary_as_victim_names_the_role_and_both_spaces(
 ) -> None:
     adversary = _save_ppo(shipped / "adversary_safe.zip", adversary_observation_space(),
                           action_space())
+    from advtest.spaces import ENV_VERSION
+
     entries = {"victim.zip": {"sha256": sha256_of(shipped / "victim.zip"), "algorithm": "PPO",
-                              "net_arch": SMALL_ARCH, "role": "victim"},
+                              "net_arch": SMALL_ARCH, "role": "victim",
+                              "env_version": ENV_VERSION},
                "adversary_safe.zip": {"sha256": sha256_of(adversary), "algorithm": "PPO",
-                                      "net_arch": SMALL_ARCH, "role": "adversary"}}
+                                      "net_arch": SMALL_ARCH, "role": "adversary",
+                                      "env_version": ENV_VERSION}}
     (shipped / "MANIFEST.yaml").write_text(yaml.safe_dump({"policies": entries}),
                                            encoding="utf-8")
     with pytest.raises(PolicyError) as info:
@@ -483,7 +490,7 @@ def test_shipped_policy_of_another_env_version_is_refused_with_its_command(
     import advtest.envs
 
     monkeypatch.setattr(advtest.envs, "ENV_VERSION", 1, raising=False)
-    _write_manifest(shipped, sha256_of(shipped / "victim.zip"),
+    _write_manifest(shipped, sha256_of(shipped / "victim.zip"), env_version=0,
                     command="advtest train victim --config configs/victim.yaml --out "
                             "policies/victim.zip")
     with pytest.raises(PolicyError) as info:
