@@ -325,8 +325,15 @@ class World:
         conservative, cheap).
         """
         dt = self.dt_s
-        speeds = [max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s))
-                  for car in self._cars]
+        # The fastest point of each car: its commanded or actual (after an impact) linear speed
+        # plus what a spin adds at its corners.
+        speeds = []
+        for car in self._cars:
+            body = car.body
+            vx, vy = body.velocity
+            linear = max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s),
+                         math.hypot(vx, vy))
+            speeds.append(linear + abs(body.angular_velocity) * car.radius)
         closing = 0.0
         xmin, ymin, xmax, ymax = self._bounds
         margin = 0.05 + COLLISION_SLOP_M
