@@ -2,7 +2,7 @@
 
     python benchmarks/invariant_soak.py --episodes 10000
 
-Plays ``--episodes`` episodes split evenly over (victim, adversary, scenario) combinations:
+Plays at least ``--episodes`` episodes split evenly over (victim, adversary, scenario) combinations:
 victims ``rammer`` (full throttle, held steering and gear: drives into walls and parked cars),
 ``random`` (held random actions) and the shipped victim; adversaries ``rammer``, ``random``,
 ``scripted-exit``, ``zero-sum`` and ``safe``; scenarios ``adjacent_exit`` and
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
     combos = list(itertools.product(victims, ("rammer", "random", "scripted-exit", "zero-sum",
                                               "safe"), ("adjacent_exit", "both_sides_exit")))
-    per = max(1, args.episodes // len(combos))
+    per = max(1, -(-args.episodes // len(combos)))  # at least --episodes in all
     total = violations = 0
     for k, (victim, kind, scenario) in enumerate(combos):
         factory, _ = layout_factory(scenario)
