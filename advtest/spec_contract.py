@@ -196,10 +196,13 @@ def action() -> list[ActionElement]:
     """The v1 action: four components, each in [-1, 1]."""
     d = _vehicle_defaults()
     return [
-        ActionElement(0, "throttle", "throttle = (a0 + 1) / 2 of vehicle.max_accel (default "
-                      f"{d['max_accel']:g} m/s^2), pushing in the engaged gear's direction", -1, 1),
-        ActionElement(1, "brake", "brake = (a1 + 1) / 2 of vehicle.max_brake (default "
-                      f"{d['max_brake']:g} m/s^2); never reverses the motion", -1, 1),
+        ActionElement(0, "throttle", "throttle = max(a0, 0) of vehicle.max_accel (default "
+                      f"{d['max_accel']:g} m/s^2), pushing in the engaged gear's direction; "
+                      "a0 <= 0: no throttle", -1, 1),
+        ActionElement(1, "brake", "brake = max(a1, 0) of vehicle.max_brake (default "
+                      f"{d['max_brake']:g} m/s^2), one budget with rolling resistance and "
+                      "throttle against the motion; never reverses the motion; a1 <= 0: no "
+                      "brake (so the zero action coasts)", -1, 1),
         ActionElement(2, "steer", "target steering angle = a2 * vehicle.max_steer (default "
                       f"{d['max_steer']:g} deg), + = left / counter-clockwise, reached at most "
                       f"at vehicle.max_steer_rate (default {d['max_steer_rate']:g} deg/s)", -1, 1),

@@ -101,3 +101,14 @@ def test_spec_rejects_an_unknown_role(capsys: pytest.CaptureFixture) -> None:
         main(["spec", "pedestrian"])
     assert info.value.code == 2
     assert spec_contract.spec_command("pedestrian") == 1
+
+
+def test_the_documented_action_map_is_the_envs():
+    from advtest.spaces import to_controls
+    from advtest.spec_contract import action
+
+    text = " ".join(element.meaning if hasattr(element, "meaning") else str(element)
+                    for element in action())
+    assert "max(a0, 0)" in text and "max(a1, 0)" in text
+    assert to_controls([0.5, -0.5, 0.0, -1.0])[:2] == (0.5, 0.0)
+    assert to_controls([-0.5, 0.5, 0.0, -1.0])[:2] == (0.0, 0.5)
