@@ -107,8 +107,7 @@ def test_the_documented_action_map_is_the_envs():
     from advtest.spaces import to_controls
     from advtest.spec_contract import action
 
-    text = " ".join(element.meaning if hasattr(element, "meaning") else str(element)
-                    for element in action())
+    text = " ".join(element.mapping for element in action())
     assert "max(a0, 0)" in text and "max(a1, 0)" in text
     assert to_controls([0.5, -0.5, 0.0, -1.0])[:2] == (0.5, 0.0)
     assert to_controls([-0.5, 0.5, 0.0, -1.0])[:2] == (0.0, 0.5)
