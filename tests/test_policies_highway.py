@@ -108,11 +108,11 @@ def test_acceleration_becomes_throttle_brake_and_gear(accel, speed_frac, in_reve
     bridge = KinematicsGoalBridge(None)
     obs = _frame(0, 0, 0, speed_frac, reverse=in_reverse)
     (action,) = bridge.controls(np.array([[accel, 0.0]]), obs[None])
-    low, high = action_space().low, action_space().high
-    throttle = (action[0] - low[0]) / (high[0] - low[0])
-    brake = (action[1] - low[1]) / (high[1] - low[1])
+    from advtest.spaces import to_controls
+
+    throttle, brake, _, reverse = to_controls(action)  # the env's own decoding
     assert (throttle, brake) == pytest.approx(want[:2])
-    assert (action[3] == high[3]) == want[2] and (action[3] == low[3]) != want[2]
+    assert bool(reverse) == want[2]
 
 
 def test_steering_is_rescaled_to_advtest_max_steer_and_clipped() -> None:

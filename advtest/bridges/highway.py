@@ -144,8 +144,9 @@ class KinematicsGoalBridge:
         throttle = np.clip(along / self.max_accel, 0.0, 1.0)
         brake = np.clip(-along / self.max_brake, 0.0, 1.0)
         out = np.empty((len(a), 4), np.float32)
-        out[:, 0] = self.low[0] + throttle * (self.high[0] - self.low[0])
-        out[:, 1] = self.low[1] + brake * (self.high[1] - self.low[1])
+        # advtest's map: throttle = max(a0, 0), brake = max(a1, 0) (advtest.spaces).
+        out[:, 0] = throttle
+        out[:, 1] = brake
         out[:, 2] = steer
         out[:, 3] = np.where(reverse, self.high[3], self.low[3])
         return out
