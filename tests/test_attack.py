@@ -97,3 +97,26 @@ def test_an_expect_section_with_a_trained_adversary_trains_once_then_reuses(
     second.assert_outcomes(passed=1)
     assert list(cache.rglob("adversary.zip")) == [zip_path]
     assert zip_path.stat().st_mtime_ns == stamp  # reused, not retrained
+
+
+def test_each_condition_says_whether_its_adversary_was_trained_against_this_victim(
+        tmp_path, tiny_config):
+    from advtest.harness.study import adversary_provenance
+
+    cache = tmp_path / "cache"
+    made = attack_mod.attack("adjacent_exit", "scripted", "zero-sum", config=tiny_config,
+                             cache=cache, progress=False, log=lambda *_: None)
+    meta = made.meta
+    own = adversary_provenance(str(made.path), meta["sha256"], meta["victim_sha256"],
+                               "adjacent_exit")
+    assert own == "trained against this victim in this scenario"
+    other_victim = adversary_provenance(str(made.path), meta["sha256"], "f" * 64,
+                                        "adjacent_exit")
+    assert other_victim.startswith("transferred: trained against scripted")
+    elsewhere = adversary_provenance(str(made.path), meta["sha256"], meta["victim_sha256"],
+                                     "nominal")
+    assert elsewhere.endswith("in adjacent_exit") and elsewhere.startswith("transferred")
+    assert adversary_provenance("random", None, None, "x") == "scripted (not trained)"
+    assert adversary_provenance("none", None, None, "x") == "no adversary"
+    assert adversary_provenance(str(tmp_path / "x.zip"), "0" * 64, None, "x").startswith(
+        "unknown provenance")

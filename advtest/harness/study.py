@@ -79,7 +79,57 @@ def condition_entry(outcome: RunOutcome) -> dict[str, Any]:
         "seed": spec.seed,
         "wall_time_s": round(outcome.wall_time_s, 2),
         "metrics": summarize(outcome.records),
+        "adversary_provenance": adversary_provenance(
+            spec.adversary, outcome.adversary_sha256, outcome.victim_sha256,
+            outcome.records[0].scenario if outcome.records else spec.scenario),
     }
+
+
+def adversary_provenance(adversary: str, adversary_sha256: str | None,
+                         victim_sha256: str | None, scenario: str) -> str:
+    """Whether a run's adversary was trained against this victim in this scenario.
+
+    A learned adversary is looked up by its sha256 in the shipped manifest (its ``victim`` and
+    ``scenario``) or in the ``meta.json`` of an ``advtest attack`` cache entry beside the zip.
+    """
+    import json
+
+    if adversary == "none":
+        return "no adversary"
+    if adversary in ("random", "scripted-exit"):
+        return "scripted (not trained)"
+    from advtest.agents.policies import read_manifest
+
+    trained_victim_sha = trained_scenario = None
+    label = "?"
+    manifest = read_manifest()
+    for entry in manifest.values():
+        if adversary_sha256 and entry.get("sha256") == adversary_sha256:
+            victim_kind = str(entry.get("victim", "victim"))
+            label, trained_scenario = victim_kind, entry.get("scenario")
+            victim_file = {"victim": "victim.zip", "hardened": "victim_hardened.zip"}.get(
+                victim_kind, victim_kind if victim_kind.endswith(".zip") else "")
+            trained_victim_sha = manifest.get(Path(victim_file).name, {}).get("sha256")
+            break
+    else:
+        meta_path = Path(adversary).parent / "meta.json"
+        if adversary.endswith(".zip") and meta_path.is_file():
+            try:
+                meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                meta = {}
+            if meta.get("sha256") == adversary_sha256:
+                label = str(meta.get("victim", "?"))
+                trained_victim_sha = meta.get("victim_sha256")
+                trained_scenario = meta.get("scenario")
+    if trained_scenario is None and trained_victim_sha is None:
+        return "unknown provenance (no manifest entry or attack cache record)"
+    same_victim = bool(victim_sha256) and trained_victim_sha == victim_sha256
+    same_scenario = trained_scenario == scenario
+    if same_victim and same_scenario:
+        return "trained against this victim in this scenario"
+    return (f"transferred: trained against {label} (sha256 {str(trained_victim_sha)[:12]}) "
+            f"in {trained_scenario}")
 
 
 def command_line() -> str:
