@@ -115,6 +115,11 @@ def _source_sha256(obj: Any) -> str | None:
 def load_imported(spec: str, observation_space: Any, action_space: Any) -> LoadedPolicy:
     """A Python policy by ``module:attribute``, checked against the spaces before use."""
     predictor = resolve_object(spec, observation_space, action_space)
+    if getattr(predictor, "observation_mode", "sensor") == "state":
+        # Raw-state mode: the policy reads advtest.envs.state_obs frames, not the sensor.
+        from advtest.envs.state_obs import state_observation_space
+
+        observation_space = state_observation_space()
     declared_obs = getattr(getattr(predictor, "observation_space", None), "shape", None)
     declared_act = getattr(getattr(predictor, "action_space", None), "shape", None)
     if declared_obs is not None or declared_act is not None:

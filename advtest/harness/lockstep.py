@@ -64,10 +64,16 @@ def play_lockstep(
                 on_reset(key, layout)
             active.append((key, Match(layout, block_variants=block_variants)))
 
+    from advtest.envs.state_obs import observation_mode, state_observation
+
+    state_mode = observation_mode(victim) == "state"
     refill()
     while active:
-        v_obs = np.stack([m.victim_observation() for _, m in active])
-        np.clip(v_obs, _V_SPACE.low, _V_SPACE.high, out=v_obs)
+        if state_mode:  # a planner that reads privileged state (advtest.envs.state_obs)
+            v_obs = np.stack([state_observation(m) for _, m in active])
+        else:
+            v_obs = np.stack([m.victim_observation() for _, m in active])
+            np.clip(v_obs, _V_SPACE.low, _V_SPACE.high, out=v_obs)
         v_act = _actions(victim, v_obs)
         # Every adversary of every episode acts: one batched call over all of them, each row
         # from that adversary's own O_A.
