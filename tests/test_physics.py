@@ -261,3 +261,20 @@ def test_finite_out_of_range_actions_are_clipped_not_faults():
     for finished in play_lockstep(jobs, Wild(), None):
         assert finished.match.termination != "policy_fault"
         assert finished.match.world.victim.state.reverse  # a3 = 9 > 0: reverse gear
+
+
+def test_training_shares_a_gsde_learners_weights_with_the_other_adversaries():
+    from stable_baselines3 import PPO
+
+    from advtest.agents.policies import MlpActor
+    from advtest.envs.batched import BatchedAdversarialVecEnv
+    from advtest.train.adversary import co_policy_sync
+
+    env = BatchedAdversarialVecEnv(4, ScriptedParker(), BOTH_SIDES, seed=1)
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=32, n_epochs=1, use_sde=True,
+                sde_sample_freq=4, policy_kwargs={"net_arch": [16, 16]}, device="cpu", seed=0)
+    model.learn(64, callback=co_policy_sync())
+    assert isinstance(env.co_policy, MlpActor)
+    obs = np.stack([env._obs(m, 1) for m in env.matches])
+    np.testing.assert_allclose(env.co_policy.predict(obs)[0],
+                               model.predict(obs, deterministic=True)[0], atol=1e-5)

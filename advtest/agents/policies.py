@@ -330,8 +330,13 @@ class MlpActor:
         return (x[0] if single else x), None
 
 
-def mlp_actor_from_sb3(model: Any) -> MlpActor | None:
-    """The numpy actor of an SB3 MLP model (PPO/A2C, SAC, TD3), or None if it is not one."""
+def mlp_actor_from_sb3(model: Any, *, allow_sde: bool = False) -> MlpActor | None:
+    """The numpy actor of an SB3 MLP model (PPO/A2C, SAC, TD3), or None if it is not one.
+
+    ``allow_sde`` accepts an on-policy model trained with gSDE: gSDE only shapes exploration,
+    so the deterministic action is still the clipped mean (the trainer's co-policy uses this;
+    loading and export keep refusing it).
+    """
     import torch.nn as nn
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.common.torch_layers import FlattenExtractor
@@ -366,7 +371,8 @@ def mlp_actor_from_sb3(model: Any) -> MlpActor | None:
     if isinstance(policy, ActorCriticPolicy):
         if not isinstance(policy.pi_features_extractor, FlattenExtractor):
             return None
-        if getattr(policy, "squash_output", False) or getattr(policy, "use_sde", False):
+        if getattr(policy, "squash_output", False) or (
+                getattr(policy, "use_sde", False) and not allow_sde):
             return None
         layers = walk(list(policy.mlp_extractor.policy_net) + [policy.action_net])
         head = "clip"

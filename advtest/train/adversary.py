@@ -87,16 +87,16 @@ def plain_copy(model: Any, arch: list[int], log_std: float) -> Any:
 def co_policy_sync() -> Any:
     """An SB3 callback that shares the learner's weights with adversaries 1..n after each rollout.
 
-    The co-policy is the learner's deterministic action in numpy (``NumpyMlpPolicy``): cheap
-    to send to subprocess envs and to evaluate at every step.
+    The co-policy is the learner's deterministic action in numpy (``MlpActor``): cheap to send
+    to subprocess envs and to evaluate at every step.
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from advtest.agents.fast import NumpyMlpPolicy
+    from advtest.agents.policies import mlp_actor_from_sb3
 
     class CoPolicySync(BaseCallback):
         def _sync(self) -> None:
-            policy = NumpyMlpPolicy.from_sb3(self.model)
+            policy = mlp_actor_from_sb3(self.model, allow_sde=True)
             if policy is not None:
                 self.training_env.env_method("set_co_policy", policy)
 
