@@ -273,8 +273,10 @@ def test_training_shares_a_gsde_learners_weights_with_the_other_adversaries():
     env = BatchedAdversarialVecEnv(4, ScriptedParker(), BOTH_SIDES, seed=1)
     model = PPO("MlpPolicy", env, n_steps=16, batch_size=32, n_epochs=1, use_sde=True,
                 sde_sample_freq=4, policy_kwargs={"net_arch": [16, 16]}, device="cpu", seed=0)
-    model.learn(64, callback=co_policy_sync())
+    sync = co_policy_sync()
+    model.learn(64, callback=sync)
     assert isinstance(env.co_policy, MlpActor)
+    sync.on_rollout_end()  # the last update came after the last rollout: share it too
     obs = np.stack([env._obs(m, 1) for m in env.matches])
     np.testing.assert_allclose(env.co_policy.predict(obs)[0],
                                model.predict(obs, deterministic=True)[0], atol=1e-5)
