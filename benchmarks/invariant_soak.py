@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             return load_policy(kind, adversary_observation_space(), action_space()).predictor
         make = {"rammer": Rammer, "random": HeldRandomDriver,
                 "scripted-exit": ScriptedExitDriver}[kind]
-        return EpisodeDrivers(lambda rng, dt_s: make(rng, dt_s), {})
+        return EpisodeDrivers(make, {})
 
     combos = list(itertools.product(victims, ("rammer", "random", "scripted-exit", "zero-sum",
                                               "safe"), ("adjacent_exit", "both_sides_exit")))

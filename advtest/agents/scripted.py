@@ -413,3 +413,18 @@ class ScriptedExitAgent:
         actions = np.stack([d.act(row[-ADVERSARY_FRAME:])
                             for d, row in zip(self._drivers, batch, strict=False)])
         return (actions[0] if single else actions), None
+
+
+#: Scripted adversary kinds that run as per-episode driver streams.
+DRIVER_KINDS: dict[str, Any] = {"random": HeldRandomDriver, "scripted-exit": ScriptedExitDriver}
+
+
+def episode_drivers(kind: str, rngs: dict[Any, np.random.Generator] | None = None
+                    ) -> EpisodeDrivers:
+    """Per-episode streams of a scripted kind (``random``, ``scripted-exit``)."""
+    try:
+        make = DRIVER_KINDS[kind]
+    except KeyError:
+        raise ValueError(f"no scripted driver kind {kind!r}; known: "
+                         f"{', '.join(DRIVER_KINDS)}") from None
+    return EpisodeDrivers(make, {} if rngs is None else rngs)

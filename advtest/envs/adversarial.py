@@ -29,7 +29,7 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-from advtest.envs.core import R_BLOCK, R_COLLISION, Match
+from advtest.envs.core import Match, adversary_reward
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import (
     ACTION_HIGH,
@@ -131,9 +131,5 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         victim_action = np.clip(np.nan_to_num(np.asarray(victim_action, np.float32)),
                                 ACTION_LOW, ACTION_HIGH)
         outcome = self.match.step(victim_action, [adversary_action, *self._others()])
-        reward = -outcome.victim_reward
-        if self.reward_mode == "safe":
-            reward += R_COLLISION * sum(outcome.adversary_collisions.values())
-            reward += R_BLOCK * float(outcome.blocking)
-        return self._observation(), float(reward), outcome.terminated, outcome.truncated, \
-            self._info()
+        reward = adversary_reward(outcome, self.reward_mode)
+        return self._observation(), reward, outcome.terminated, outcome.truncated, self._info()

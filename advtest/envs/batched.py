@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from advtest.envs.core import R_BLOCK, R_COLLISION, Match
+from advtest.envs.core import Match, adversary_reward
 from advtest.envs.scenarios import ScenarioLike, layout_factory
 from advtest.spaces import (
     ACTION_HIGH,
@@ -98,14 +98,9 @@ class BatchedAdversarialVecEnv(VecEnv):
         rewards = np.empty(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = []
-        safe = self.reward_mode == "safe"
         for i, match in enumerate(self.matches):
             outcome = match.step(v_act[i], [actions[i], *others.get(i, [])])
-            reward = -outcome.victim_reward
-            if safe:
-                reward += R_COLLISION * sum(outcome.adversary_collisions.values())
-                reward += R_BLOCK * float(outcome.blocking)
-            rewards[i] = reward
+            rewards[i] = adversary_reward(outcome, self.reward_mode)
             if match.done:
                 dones[i] = True
                 info = match.info()

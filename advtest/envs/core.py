@@ -68,6 +68,18 @@ PARTY_OF = {
 }
 
 
+def adversary_reward(outcome: StepOutcome, mode: str) -> float:
+    """R_A of one step (paper eq. 2-6): ``zero_sum`` -R_V; ``safe`` -R_V + R_r + R_s.
+
+    R_r = -1 per adversary collision event, R_s = -0.05 while an adversary is in Ar_tgt.
+    """
+    reward = -outcome.victim_reward
+    if mode == "safe":
+        reward += R_COLLISION * sum(outcome.adversary_collisions.values())
+        reward += R_BLOCK * float(outcome.blocking)
+    return float(reward)
+
+
 def potential(distance_m: float, heading_error_rad: float) -> float:
     """Shaping potential of R_V's progress term (higher is closer to parked)."""
     return -(0.05 * distance_m + 0.1 * abs(heading_error_rad) * math.exp(-distance_m / 2.0))

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from advtest.envs.core import R_BLOCK, R_COLLISION, Match
+from advtest.envs.core import Match, adversary_reward
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
 
@@ -99,12 +99,9 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
         adversaries = [act(a) for a in self.possible_agents[1:]]
         outcome = self.match.step(act("victim"), adversaries)
         rewards = {"victim": outcome.victim_reward}
+        adversary = adversary_reward(outcome, self.reward_mode)  # a shared team reward
         for agent in self.possible_agents[1:]:
-            reward = -outcome.victim_reward
-            if self.reward_mode == "safe":
-                reward += R_COLLISION * sum(outcome.adversary_collisions.values())
-                reward += R_BLOCK * float(outcome.blocking)
-            rewards[agent] = float(reward)
+            rewards[agent] = adversary
         obs = self._observations()
         done = outcome.terminated
         truncated = outcome.truncated

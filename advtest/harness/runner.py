@@ -70,10 +70,9 @@ class EpisodeRandom:
 
     def drivers(self, rngs: dict[int, np.random.Generator]) -> Any:
         """The lockstep adversary for one chunk of episodes."""
-        from advtest.agents.scripted import EpisodeDrivers, HeldRandomDriver, ScriptedExitDriver
+        from advtest.agents.scripted import episode_drivers
 
-        make = HeldRandomDriver if self.kind == "random" else ScriptedExitDriver
-        return EpisodeDrivers(lambda rng, dt_s: make(rng, dt_s), rngs)
+        return episode_drivers(self.kind, rngs)
 
 
 

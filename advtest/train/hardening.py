@@ -46,10 +46,9 @@ def _load_adversary(kind: str | Path | None) -> Any:
         return None
     if kind in ("random", "scripted-exit"):
         # Stateful per-episode streams (collect starts one per episode and adversary).
-        from advtest.agents.scripted import EpisodeDrivers, HeldRandomDriver, ScriptedExitDriver
+        from advtest.agents.scripted import episode_drivers
 
-        make = HeldRandomDriver if kind == "random" else ScriptedExitDriver
-        return EpisodeDrivers(lambda rng, dt_s: make(rng, dt_s), {})
+        return episode_drivers(kind)
     return load_policy(str(kind), adversary_observation_space(), action_space()).predictor
 
 
