@@ -90,8 +90,7 @@ def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
 class _Car:
     """A vehicle's rigid body, its control body and the joints between them."""
 
-    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius",
-                 "commanded")
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius")
 
     def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
                  index: int | None) -> None:
@@ -100,8 +99,6 @@ class _Car:
         self.vehicle, self.category, self.index = vehicle, category, index
         #: Bounding-circle radius about the centre [m].
         self.radius = math.hypot(p.length_m, p.width_m) / 2.0
-        #: The last commanded speed [m/s].
-        self.commanded = 0.0
         self.body = pymunk.Body(CAR_MASS_KG, moment, body_type=pymunk.Body.DYNAMIC)
         x, y = vehicle.centre_xy()
         self.body.position = (x, y)
@@ -147,7 +144,6 @@ class _Car:
             body.angular_velocity = omega
         control.velocity = velocity
         control.angular_velocity = omega
-        self.commanded = speed
 
     def undisturbed(self) -> bool:
         """Whether the body moves exactly as last commanded (no contact acted on it)."""
