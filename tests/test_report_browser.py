@@ -2,8 +2,9 @@
 
 Skipped, with a message, where ``/usr/bin/chromium`` is not installed (``.ci/run`` installs it).
 The page is loaded from a copy with a probe script injected (an error trap first in ``<head>``,
-checks at the end of ``<body>``); Chromium runs with virtual time, so the SMIL replays advance
-and the probe's timers fire, and ``--dump-dom`` returns the probe's findings.
+checks at the end of ``<body>``); Chromium runs with virtual time, so the probe's timers fire, and
+``--dump-dom`` returns the probe's findings. The replays are checked by seeking their SMIL clocks:
+headless Chromium's frame clock is too irregular under virtual time to wait for them to play.
 """
 
 from __future__ import annotations
@@ -57,12 +58,18 @@ PROBE = """<script>
     document.querySelectorAll("svg.replay").forEach(function (svg) { svg.setCurrentTime(t); });
     return victimAt();
   }
-  var start = null;
-  var clock = null;
-  setTimeout(function () {
-    clock = Array.prototype.map.call(document.querySelectorAll("svg.replay"),
+  function clocks() {
+    return Array.prototype.map.call(document.querySelectorAll("svg.replay"),
       function (svg) { return svg.getCurrentTime(); });
-    start = victimAtTime(0.2);
+  }
+  // Whether a replay plays by itself is up to the browser's frame clock, which headless
+  // Chromium under virtual time ticks only now and then (0 to 2 frames in 10 s were measured),
+  // so the probe checks what the page controls: every replay is running (not paused) once the
+  // page has loaded, and seeking its clock moves the cars.
+  window.addEventListener("load", function () { setTimeout(finish, 500); });
+  function finish() {
+    var clock = clocks();
+    var start = victimAtTime(0.2);
     var later = victimAtTime(3.0);
     var gallery = document.getElementById("gallery-table");
     var filter = gallery.previousElementSibling;
@@ -83,6 +90,8 @@ PROBE = """<script>
       start: start,
       later: later,
       clock: clock,
+      paused: Array.prototype.map.call(document.querySelectorAll("svg.replay"),
+        function (svg) { return svg.animationsPaused(); }),
       buttons: document.querySelectorAll("button.play").length,
       filteredRows: shown,
       sortableHeaders: document.querySelectorAll("th.sortable").length
@@ -91,7 +100,7 @@ PROBE = """<script>
     pre.id = "probe";
     pre.textContent = JSON.stringify(out);
     document.body.appendChild(pre);
-  }, 2500);
+  }
 })();
 </script>"""
 
@@ -143,9 +152,9 @@ def test_report_renders_in_chromium_without_errors(report, tmp_path):
     assert "hit adversary while moving" in probe["verdictText"]
     assert probe["taxonomyVisible"] and probe["taxonomyRows"] >= 3  # header + two causes
     assert probe["replays"] >= 2 and probe["replayVisible"] and probe["animations"] >= 4
-    # The animation runs (the replay clocks advanced) and moves the cars: a victim car is
+    # Every replay plays on load (none paused) and its animation moves the cars: a victim car is
     # elsewhere 3 s into its replay than at 0.2 s.
-    assert min(probe["clock"]) > 1.0, probe["clock"]
+    assert probe["paused"] == [False] * probe["replays"], probe["paused"]
     assert len(probe["start"]) == probe["replays"]
     assert any(a != b for a, b in zip(probe["start"], probe["later"], strict=True)), (
         probe["start"], probe["later"], probe["clock"])
