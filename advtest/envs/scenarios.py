@@ -6,6 +6,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout
@@ -49,3 +51,35 @@ class ScenarioEnvMixin:
         if options and "scenario" in options:
             self.set_scenario(options["scenario"])
         return self._factory(int(self.np_random.integers(0, 2**31 - 1)))
+
+
+class ScenarioMixture:
+    """A layout factory drawing each episode from one of several scenarios, uniformly.
+
+    ``ScenarioMixture(["scenarios/family/a.yaml", "nominal"])(seed)`` picks the member with a
+    generator seeded by ``seed`` and samples that member's layout with a seed drawn from the same
+    generator, so a seed always gives the same member and layout. Unlike a lambda it pickles
+    (subprocess vector envs need that).
+
+    Args:
+        scenarios: Scenario paths, shipped stems or specs; at least one.
+    """
+
+    def __init__(self, scenarios: list[str | Path | ScenarioSpec]) -> None:
+        if not scenarios:
+            raise ValueError("ScenarioMixture needs at least one scenario")
+        from advtest.paths import resolve_scenario
+
+        self.specs = [s if isinstance(s, ScenarioSpec) else load_scenario(resolve_scenario(s))
+                      for s in scenarios]
+        self.__name__ = "mixture(" + ",".join(s.name for s in self.specs) + ")"
+
+    def member(self, seed: int) -> int:
+        """The index of the member that ``seed`` draws."""
+        return int(np.random.default_rng(seed).integers(len(self.specs)))
+
+    def __call__(self, seed: int) -> Layout:
+        """The layout of ``seed``: its member's ``sample_layout`` with a derived seed."""
+        rng = np.random.default_rng(seed)
+        spec = self.specs[int(rng.integers(len(self.specs)))]
+        return sample_layout(spec, int(rng.integers(0, 2**31 - 1)))

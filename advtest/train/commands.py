@@ -40,9 +40,10 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
     from advtest.train.curves import publish_victim_curve
 
     publish_victim_curve(work_curve, DEFAULT_OUT, name=out.stem)
-    final = summary["eval_nominal_1000"]
-    print(f"saved {out} (sha256 {entry['sha256'][:12]}...), nominal success "
-          f"{final['success_rate']:.3f} over {final['episodes']} fixed-seed episodes")
+    evals = summary.get("eval_by_scenario") or {"nominal": summary["eval_nominal_1000"]}
+    print(f"saved {out} (sha256 {entry['sha256'][:12]}...); success over fixed-seed episodes:")
+    for name, final in evals.items():
+        print(f"  {name}: {final['success_rate']:.3f} of {final['episodes']}")
     return 0
 
 

@@ -138,26 +138,10 @@ def _score(result: dict[str, float], floor: float) -> float:
 
 
 def _teacher(cfg: dict[str, Any]) -> Any:
-    """The teacher factory of the config's ``teacher`` section.
+    """The teacher factory of the config's ``teacher`` section (the cautious one by default)."""
+    from advtest.train.victim import teacher_factory
 
-    ``kind: planner`` is the planning teacher (``advtest.agents.planner``: hybrid A* with
-    Reeds-Shepp shots, replanning around moving cars, yielding like the cautious teacher);
-    ``kind: cautious`` (the default) the scripted parker with yielding rules. The other keys
-    are the teacher's settings.
-    """
-    import functools
-
-    settings = dict(cfg.get("teacher", {}))
-    kind = settings.pop("kind", "cautious")
-    if kind == "planner":
-        from advtest.agents.planner import PlannerTeacher
-
-        return functools.partial(PlannerTeacher, **settings)
-    if kind != "cautious":
-        raise ValueError(f"teacher.kind must be planner or cautious, got {kind!r}")
-    from advtest.agents.teacher import CautiousTeacher
-
-    return functools.partial(CautiousTeacher, **settings)
+    return teacher_factory(cfg.get("teacher"), default="cautious")
 
 
 def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[str, Any], *,

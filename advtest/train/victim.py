@@ -1,8 +1,9 @@
-"""Training the victim: behaviour cloning from the scripted parker, then PPO fine-tuning.
+"""Training the victim: behaviour cloning from a teacher, then PPO fine-tuning.
 
 Why this recipe: the figures measured before any code (DESIGN.md) show PPO from scratch on this
-kind of task plateauing at 50-60% success by 5 M steps. A geometric demonstrator exists (the
-scripted parker, ~99% in nominal), so the policy network is first fitted to it:
+kind of task plateauing at 50-60% success by 5 M steps. Demonstrators exist (the planning
+teacher of ``advtest.agents.planner``, which parks in every member of the lot family, and the
+scripted parker, ~99% in nominal), so the policy network is first fitted to one:
 
 1. demonstrations with DART-style noise (noisy actions executed, clean expert actions as labels),
    so the data cover the states the policy will drift into;
@@ -11,6 +12,12 @@ scripted parker, ~99% in nominal), so the policy network is first fitted to it:
    advantages are meaningful instead of noise from a random critic;
 4. PPO (SB3) fine-tunes on R_V with a small learning rate and clip range, evaluated periodically
    on fixed seeds; the best evaluated checkpoint is kept.
+
+The config names the scenarios (``scenario: nominal``, or ``scenarios:`` a list of files and
+globs such as ``scenarios/family/*.yaml``): demonstrations and DAgger episodes are spread evenly
+over them, PPO draws each episode's scenario uniformly (``ScenarioMixture``), and evaluation is
+per scenario, the mean over scenarios selecting the kept checkpoint. ``teacher: {kind: planner}``
+chooses the planning teacher (``scripted``, the default, the scripted parker).
 
 Every phase checkpoints into ``<out>.work/`` and a rerun of the same command resumes.
 """
@@ -67,6 +74,54 @@ def evaluate_victim(predictor: Any, scenario: Any, episodes: int, seed: int,
         alignment_error_deg=float(np.mean([math.degrees(m.victim_errors()[1]) for m in outcomes])),
         reverse_changes=float(np.mean([m.world.victim.state.reverse_changes for m in outcomes])),
     )
+
+
+def config_scenarios(cfg: dict[str, Any]) -> list[str]:
+    """The scenario files of a training config: ``scenarios`` (files and globs) or ``scenario``."""
+    import glob
+
+    names = cfg.get("scenarios") or [cfg["scenario"]]
+    out: list[str] = []
+    for name in names:
+        matched = sorted(glob.glob(str(name))) if any(c in str(name) for c in "*?[") else [name]
+        if not matched:
+            raise ValueError(f"scenario pattern {name!r} matches no file")
+        out += [str(m) for m in matched]
+    return out
+
+
+def evaluate_members(predictor: Any, scenarios: list[str], episodes: int, seed: int,
+                     adversary: Any = None) -> tuple[EvalResult, dict[str, EvalResult]]:
+    """``evaluate_victim`` on every scenario; the first result is the mean over scenarios."""
+    results = {Path(s).stem: evaluate_victim(predictor, s, episodes, seed, adversary)
+               for s in scenarios}
+    if len(results) == 1:
+        only = next(iter(results.values()))
+        return only, results
+    values = list(results.values())
+    terminations: dict[str, int] = {}
+    for r in values:
+        for k, v in r.terminations.items():
+            terminations[k] = terminations.get(k, 0) + v
+
+    def mean(xs: list[float]) -> float:
+        xs = [x for x in xs if not math.isnan(x)]
+        return float(np.mean(xs)) if xs else math.nan
+
+    return EvalResult(
+        episodes=sum(r.episodes for r in values),
+        success_rate=mean([r.success_rate for r in values]),
+        by_alignment={k: mean([r.by_alignment[k] for r in values]) for k in ("front", "rear")},
+        terminations=terminations,
+        alignment_error_deg=mean([r.alignment_error_deg for r in values]),
+        reverse_changes=mean([r.reverse_changes for r in values]),
+    ), results
+
+
+def _member_line(results: dict[str, EvalResult]) -> str:
+    if len(results) == 1:
+        return ""
+    return " | " + " ".join(f"{k} {r.success_rate:.2f}" for k, r in results.items())
 
 
 @dataclass
@@ -293,6 +348,35 @@ class CurveLog:
             return list(csv.DictReader(handle))
 
 
+def teacher_factory(section: dict[str, Any] | None, default: str = "scripted") -> Any:
+    """The teacher of a config's ``teacher`` section: a factory, or the scripted parker.
+
+    ``kind: planner`` is the planning teacher (``advtest.agents.planner``: hybrid A* with
+    Reeds-Shepp shots, replanning around moving cars, yielding like the cautious teacher);
+    ``kind: cautious`` the scripted parker with yielding rules (``advtest.agents.teacher``);
+    ``kind: scripted`` the scripted parker itself. The other keys are the teacher's settings.
+    """
+    import functools
+
+    settings = dict(section or {})
+    kind = settings.pop("kind", default)
+    if kind == "planner":
+        from advtest.agents.planner import PlannerTeacher
+
+        return functools.partial(PlannerTeacher, **settings)
+    if kind == "cautious":
+        from advtest.agents.teacher import CautiousTeacher
+
+        return functools.partial(CautiousTeacher, **settings)
+    if kind == "scripted":
+        if settings:
+            raise ValueError(f"the scripted teacher takes no settings, got {sorted(settings)}")
+        from advtest.agents.scripted import ScriptedParker
+
+        return ScriptedParker()
+    raise ValueError(f"teacher.kind must be planner, cautious or scripted, got {kind!r}")
+
+
 def train_victim(config_path: Path, out: Path, init: Path | None = None,
                  progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the whole victim pipeline; returns the summary written to the manifest."""
@@ -301,27 +385,36 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    from advtest.agents.scripted import ScriptedParker
     from advtest.envs.parking import ParkingEnv
-    from advtest.envs.scenarios import layout_factory
+    from advtest.envs.scenarios import ScenarioMixture, layout_factory
     from advtest.progress import progress_bar
 
-    torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
     state = RunState(work / "state.json", phase="start", env_steps=0, best=-1.0)
 
     seed = int(cfg["seed"])
-    factory, _ = layout_factory(cfg["scenario"])
+    scenarios = config_scenarios(cfg)
+    conditions = [Condition(layout_factory(s)[0]) for s in scenarios]
+    env_scenario: Any = scenarios[0] if len(scenarios) == 1 else ScenarioMixture(scenarios)
     curve = CurveLog(work / "curve.csv")
     ev = cfg["eval"]
     gamma = cfg["ppo"]["gamma"]
-    expert = ScriptedParker()
+    expert = teacher_factory(cfg.get("teacher"))
     rng = np.random.default_rng(seed)
     vec = make_vec_env(ParkingEnv, n_envs=cfg["n_envs"], seed=seed,
-                       env_kwargs={"scenario": cfg["scenario"]},
+                       env_kwargs={"scenario": env_scenario},
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
+
+    def evaluate_now(model: Any, phase: str) -> EvalResult:
+        result, members = evaluate_members(model, scenarios, ev["episodes"], seed + 1000)
+        curve.add(phase, state["env_steps"], state.elapsed(), result)
+        print(f"{phase}: success {result.success_rate:.3f} {result.by_alignment}"
+              f"{_member_line(members)}", flush=True)
+        return result
+
     bc_path = work / "bc.zip"
     if init is not None and state["phase"] == "start":
         model = PPO.load(str(init), env=vec, device="cpu")
@@ -333,30 +426,36 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         bc = cfg["bc"]
         noise = np.asarray(bc["action_noise"], dtype=np.float32)
         data = Dataset()
-        seeds = [episode_seed(seed + 1, i) for i in range(bc["demo_episodes"])]
-        bar = progress_bar(len(seeds), desc="demonstrations", disable=not progress)
-        demo, steps = collect(expert, None, Condition(factory), seeds, noise, rng, gamma, bar)
-        bar.close()
-        data.extend(demo)
-        state["env_steps"] += steps
-        stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
-                                bc["learning_rate"], bc["value_epochs"], seed)
-        result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
-        curve.add("bc", state["env_steps"], state.elapsed(), result)
-        print(f"bc: {stats} success {result.success_rate:.3f} {result.by_alignment}", flush=True)
-        for round_index in range(bc["dagger_rounds"]):
-            seeds = [episode_seed(seed + 2 + round_index, i) for i in range(bc["dagger_episodes"])]
-            bar = progress_bar(len(seeds), desc=f"dagger {round_index + 1}", disable=not progress)
-            more, steps = collect(expert, model, Condition(factory), seeds, noise, rng, gamma, bar)
+        rounds_done = int(state.get("bc_rounds_done", -1))
+        data_path = work / "data.npz"
+        if rounds_done >= 0 and data_path.exists() and (work / "bc_round.zip").exists():
+            # Resume between rounds: the aggregated data and the student fitted to it.
+            data = Dataset.load(data_path)
+            model = PPO.load(str(work / "bc_round.zip"), env=vec, device="cpu")
+        for round_index in range(rounds_done + 1, bc["dagger_rounds"] + 1):
+            if round_index == 0:
+                n, driver, desc, phase = bc["demo_episodes"], None, "demonstrations", "bc"
+            else:
+                n, driver = bc["dagger_episodes"], model
+                desc = phase = f"dagger{round_index}"
+            seeds = [episode_seed(seed + 1 + round_index, i) for i in range(n)]
+            bar = progress_bar(len(seeds), desc=desc, disable=not progress)
+            more, steps = collect(expert, driver, conditions, seeds, noise, rng, gamma, bar)
             bar.close()
             data.extend(more)
             state["env_steps"] += steps
-            stats = behaviour_clone(model, data, bc["epochs"], bc["batch_size"],
+            epochs = int(bc["epochs"] if round_index == 0
+                         else bc.get("dagger_epochs", bc["epochs"]))
+            stats = behaviour_clone(model, data, epochs, bc["batch_size"],
                                     bc["learning_rate"], bc["value_epochs"], seed + round_index)
-            result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
-            curve.add(f"dagger{round_index + 1}", state["env_steps"], state.elapsed(), result)
-            print(f"dagger {round_index + 1}: {stats} success {result.success_rate:.3f} "
-                  f"{result.by_alignment}", flush=True)
+            print(f"{phase}: {stats}", flush=True)
+            result = evaluate_now(model, phase)
+            state["bc_rounds_done"] = round_index
+            if len(scenarios) > 1:  # the family run is long: keep what a stop would lose
+                data.save(data_path)
+                data = Dataset.load(data_path)
+                model.save(str(work / "bc_round.zip"))
+            state.save()
         with torch.no_grad():
             model.policy.log_std.fill_(cfg["ppo"]["log_std_init"])
         model.save(str(bc_path))
@@ -381,10 +480,8 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         state.save()
 
     def evaluate(done: int, model: Any) -> None:
-        result = evaluate_victim(model, cfg["scenario"], ev["episodes"], seed + 1000)
-        curve.add("ppo", state["env_steps"], state.elapsed(), result)
-        print(f"ppo {done}: success {result.success_rate:.3f} {result.by_alignment}", flush=True)
-        if result.success_rate > state["best"]:
+        result = evaluate_now(model, "ppo")
+        if result.success_rate > state["best"] or cfg.get("keep") == "last":
             state["best"] = result.success_rate
             state["best_phase"] = f"ppo after {done} PPO steps"
             model.save(str(work / "best.zip"))
@@ -401,24 +498,28 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
     provenance = victim_provenance(best, cfg, state.get("best_phase"))
-    final = evaluate_victim(best, cfg["scenario"], int(ev.get("final_episodes", 1000)), 12345)
+    final, members = evaluate_members(best, scenarios, int(ev.get("final_episodes", 1000)), 12345)
     state["phase"] = "done"
     state.save()
-    return {
+
+    def figures(r: EvalResult) -> dict[str, Any]:
+        return {"episodes": r.episodes, "success_rate": r.success_rate,
+                "by_alignment": r.by_alignment, "alignment_error_deg": r.alignment_error_deg,
+                "reverse_changes": r.reverse_changes, "terminations": r.terminations}
+
+    summary: dict[str, Any] = {
         "env_steps": int(state["env_steps"]),
         "wall_time_s": round(state["wall_s"], 1),
         "curve": str(work / "curve.csv"),
-        "eval_nominal_1000": {
-            "episodes": final.episodes,
-            "success_rate": final.success_rate,
-            "by_alignment": final.by_alignment,
-            "alignment_error_deg": final.alignment_error_deg,
-            "reverse_changes": final.reverse_changes,
-            "terminations": final.terminations,
-        },
-        "net_arch": list(cfg["net_arch"]),
-        **provenance,
     }
+    if len(scenarios) == 1 and Path(scenarios[0]).stem == "nominal":
+        summary["eval_nominal_1000"] = figures(final)
+    else:
+        summary["scenarios"] = scenarios
+        summary["eval_by_scenario"] = {k: figures(r) for k, r in members.items()}
+    summary["net_arch"] = list(cfg["net_arch"])
+    summary.update(provenance)
+    return summary
 
 
 def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None) -> dict[str, Any]:
@@ -428,15 +529,20 @@ def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None) -
     reached it (0 when the kept checkpoint is the imitation one, before any PPO update).
     """
     bc = cfg["bc"]
+    teacher = {"planner": "the planning teacher (hybrid A* + Reeds-Shepp)",
+               "cautious": "the cautious teacher"}.get(
+                   (cfg.get("teacher") or {}).get("kind", "scripted"), "the scripted parker")
     ppo_steps = int(getattr(model, "num_timesteps", 0))
     kept = best_phase or ("imitation (before any PPO update)" if ppo_steps == 0 else "ppo")
     return {
         # ``algorithm`` stays the SB3 class of the zip (PPO); this says how it was trained.
         "training": "imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
+                    "imitation (BC + DAgger), no PPO fine-tuning"
+                    if int(cfg["ppo"]["total_timesteps"]) == 0 else
                     "imitation (BC + DAgger); PPO fine-tuning did not improve it",
         "method": {
             "imitation": f"behaviour cloning on {bc['demo_episodes']} noisy demonstrations of "
-                         f"the scripted parker, then {bc['dagger_rounds']} DAgger rounds of "
+                         f"{teacher}, then {bc['dagger_rounds']} DAgger rounds of "
                          f"{bc['dagger_episodes']} episodes",
             "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
             "ppo_steps_in_kept_weights": ppo_steps,

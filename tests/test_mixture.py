@@ -1,0 +1,46 @@
+"""Training over several scenarios: the mixture factory, config globs and the teacher choice."""
+
+from __future__ import annotations
+
+import pickle
+from collections import Counter
+
+import pytest
+
+from advtest.envs.parking import ParkingEnv
+from advtest.envs.scenarios import ScenarioMixture
+from advtest.train.victim import config_scenarios, teacher_factory
+
+
+def test_mixture_is_deterministic_pickles_and_draws_every_member():
+    mix = ScenarioMixture(["scenarios/family/south_standard.yaml", "nominal"])
+    a, b = mix(123), pickle.loads(pickle.dumps(mix))(123)
+    assert a.to_dict() == b.to_dict()
+    members = Counter(mix.member(s) for s in range(200))
+    assert set(members) == {0, 1} and min(members.values()) > 60
+    # The member a seed draws is the one its layout comes from.
+    names = [spec.name for spec in mix.specs]
+    assert all(mix(s).scenario == names[mix.member(s)] for s in range(40))
+
+
+def test_mixture_drives_an_env():
+    env = ParkingEnv(scenario=ScenarioMixture(["nominal", "two_rows"]))
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    with pytest.raises(ValueError, match="at least one"):
+        ScenarioMixture([])
+
+
+def test_config_scenarios_expands_globs_and_rejects_empty_ones():
+    found = config_scenarios({"scenarios": ["scenarios/family/*.yaml", "nominal"]})
+    assert len(found) == 9 and found[-1] == "nominal"
+    assert config_scenarios({"scenario": "nominal"}) == ["nominal"]
+    with pytest.raises(ValueError, match="matches no file"):
+        config_scenarios({"scenarios": ["scenarios/nothing_*.yaml"]})
+
+
+def test_teacher_factory_kinds():
+    assert hasattr(teacher_factory(None), "predict")  # the scripted parker
+    assert callable(teacher_factory({"kind": "planner"}))
+    with pytest.raises(ValueError, match="planner, cautious or scripted"):
+        teacher_factory({"kind": "oracle"})
