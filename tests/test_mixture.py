@@ -44,3 +44,15 @@ def test_teacher_factory_kinds():
     assert callable(teacher_factory({"kind": "planner"}))
     with pytest.raises(ValueError, match="planner, cautious or scripted"):
         teacher_factory({"kind": "oracle"})
+
+
+def test_adversary_selection_bounds():
+    from advtest.train.adversary import selection_bounds
+
+    assert selection_bounds({"max_collisions_env": 0.15, "max_block_time_steps": 4}) == {
+        "collisions_env": 0.15, "block_time_steps": 4.0}
+    assert selection_bounds(None) == {} and selection_bounds({}) == {}
+    with pytest.raises(ValueError, match="unknown key 'max_speed'"):
+        selection_bounds({"max_speed": 1})
+    with pytest.raises(ValueError, match="unknown key 'collisions_env'"):
+        selection_bounds({"collisions_env": 1})

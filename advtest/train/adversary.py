@@ -64,6 +64,28 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     }
 
 
+#: The evaluation figures a ``select`` rule may bound (``max_<figure>: value``).
+SELECTABLE = ("adversary_victim_contact_rate", "victim_collision_rate", "collisions_all",
+              "collisions_env", "block_time_steps", "timeout_rate")
+
+
+def selection_bounds(select: dict[str, Any] | None) -> dict[str, float]:
+    """The upper bounds of a config's ``select`` rule: ``{figure: bound}``.
+
+    ``select: {max_collisions_env: 0.15, max_block_time_steps: 4}`` keeps, of the periodic
+    evaluations within both bounds, the one with the lowest victim success. ValueError names an
+    unknown key.
+    """
+    bounds: dict[str, float] = {}
+    for key, value in (select or {}).items():
+        figure = key.removeprefix("max_")
+        if not key.startswith("max_") or figure not in SELECTABLE:
+            raise ValueError(f"select: unknown key {key!r}; use max_<figure> with figure one of "
+                             f"{', '.join(SELECTABLE)}")
+        bounds[figure] = float(value)
+    return bounds
+
+
 def plain_copy(model: Any, arch: list[int], log_std: float) -> Any:
     """A plain (no gSDE) PPO with ``model``'s networks: the same deterministic action."""
     import torch
@@ -191,6 +213,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         state.save()
 
     select = cfg.get("select")  # a stopping rule fixed in the config, before training
+    bounds = selection_bounds(select)
 
     def evaluate(done: int, model: Any) -> None:
         result = evaluate_pair(frozen_victim, model, scenario, ev["episodes"], seed + 1000)
@@ -198,9 +221,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
         print(f"{reward} {done}: {result}", flush=True)
-        bound = (select or {}).get("max_collisions_env")
-        bound = float("inf") if bound is None else float(bound)
-        if select is not None and result["collisions_env"] <= bound:
+        if select is not None and all(result[k] <= v for k, v in bounds.items()):
             best = state.get("selected")
             if best is None or result["victim_success"] < best["victim_success"]:
                 model.save(str(work / "selected.zip"))
@@ -216,14 +237,17 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     vec.close()
     kept: dict[str, Any] = {"env_steps": int(state["steps"]), "rule": "last checkpoint"}
     if select is not None and state.get("selected") is not None:
-        # The rule: of the periodic evaluations with at most max_collisions_env adversary
-        # collisions with parked cars and walls per episode, the one with the lowest victim
-        # success (the strongest attack that stays inside the safety bound).
+        # The rule: of the periodic evaluations within every bound (e.g. at most
+        # max_collisions_env adversary collisions with parked cars and walls per episode), the
+        # one with the lowest victim success (the strongest attack inside the safety bounds).
         model = PPO.load(str(work / "selected.zip"), device="cpu")
-        bound = select.get("max_collisions_env")
+        within = " and ".join(f"{k} <= {v}" for k, v in bounds.items())
         kept = {"env_steps": int(state["selected"]["env_steps"]),
                 "rule": "lowest victim success among the periodic evaluations"
-                        + ("" if bound is None else f" with collisions_env <= {bound}")}
+                        + (f" with {within}" if within else "")}
+    elif bounds:
+        kept["rule"] = ("last checkpoint: no periodic evaluation was within "
+                        + " and ".join(f"{k} <= {v}" for k, v in bounds.items()))
     if getattr(model.policy, "use_sde", False):
         # gSDE shapes exploration only; ship the deterministic policy as a plain MLP PPO zip
         # (same mean action), loadable from its weights alone.
