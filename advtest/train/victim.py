@@ -481,7 +481,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
 
     def evaluate(done: int, model: Any) -> None:
         result = evaluate_now(model, "ppo")
-        if result.success_rate > state["best"] or cfg.get("keep") == "last":
+        if result.success_rate > state["best"] and cfg.get("keep", "best") == "best":
             state["best"] = result.success_rate
             state["best_phase"] = f"ppo after {done} PPO steps"
             model.save(str(work / "best.zip"))
@@ -494,10 +494,17 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         state["ppo_steps"] = int(ppo_cfg["total_timesteps"])
         state.save()
     vec.close()
+    if cfg.get("keep", "best") == "last" and ckpt.exists():
+        # The rule fixed in the config: the last weights, every PPO update included.
+        model = PPO.load(str(ckpt), device="cpu")
+        model.save(str(work / "best.zip"))
+        state["best_phase"] = f"the last weights, after {model.num_timesteps} PPO steps"
+    elif cfg.get("keep", "best") not in ("best", "last"):
+        raise ValueError(f"keep must be best or last, got {cfg['keep']!r}")
 
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
-    provenance = victim_provenance(best, cfg, state.get("best_phase"))
+    provenance = victim_provenance(best, cfg, state.get("best_phase"), init)
     final, members = evaluate_members(best, scenarios, int(ev.get("final_episodes", 1000)), 12345)
     state["phase"] = "done"
     state.save()
@@ -522,30 +529,37 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     return summary
 
 
-def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None) -> dict[str, Any]:
+def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None,
+                      init: Path | None = None) -> dict[str, Any]:
     """How the kept weights were made, stated from the weights themselves.
 
     ``num_timesteps`` of the kept model is the number of PPO environment steps whose updates
     reached it (0 when the kept checkpoint is the imitation one, before any PPO update).
+    With ``init`` the run started from those weights (no imitation phase of its own).
     """
-    bc = cfg["bc"]
-    teacher = {"planner": "the planning teacher (hybrid A* + Reeds-Shepp)",
-               "cautious": "the cautious teacher"}.get(
-                   (cfg.get("teacher") or {}).get("kind", "scripted"), "the scripted parker")
     ppo_steps = int(getattr(model, "num_timesteps", 0))
     kept = best_phase or ("imitation (before any PPO update)" if ppo_steps == 0 else "ppo")
-    return {
-        # ``algorithm`` stays the SB3 class of the zip (PPO); this says how it was trained.
-        "training": "imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
+    method: dict[str, Any] = {}
+    if init is not None:
+        training = (f"PPO from the weights of {init}" if ppo_steps else
+                    f"the weights of {init}; PPO did not improve them")
+        method["init"] = str(init)
+    else:
+        bc = cfg["bc"]
+        teacher = {"planner": "the planning teacher (hybrid A* + Reeds-Shepp)",
+                   "cautious": "the cautious teacher"}.get(
+                       (cfg.get("teacher") or {}).get("kind", "scripted"), "the scripted parker")
+        training = ("imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
                     "imitation (BC + DAgger), no PPO fine-tuning"
                     if int(cfg["ppo"]["total_timesteps"]) == 0 else
-                    "imitation (BC + DAgger); PPO fine-tuning did not improve it",
-        "method": {
-            "imitation": f"behaviour cloning on {bc['demo_episodes']} noisy demonstrations of "
-                         f"{teacher}, then {bc['dagger_rounds']} DAgger rounds of "
-                         f"{bc['dagger_episodes']} episodes",
-            "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
-            "ppo_steps_in_kept_weights": ppo_steps,
-            "kept_checkpoint": kept,
-        },
-    }
+                    "imitation (BC + DAgger); PPO fine-tuning did not improve it")
+        method["imitation"] = (f"behaviour cloning on {bc['demo_episodes']} noisy "
+                               f"demonstrations of {teacher}, then {bc['dagger_rounds']} DAgger "
+                               f"rounds of {bc['dagger_episodes']} episodes")
+    method.update({
+        "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
+        "ppo_steps_in_kept_weights": ppo_steps,
+        "kept_checkpoint": kept,
+    })
+    # ``algorithm`` stays the SB3 class of the zip (PPO); ``training`` says how it was trained.
+    return {"training": training, "method": method}
