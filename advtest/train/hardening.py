@@ -144,6 +144,14 @@ def _teacher(cfg: dict[str, Any]) -> Any:
     return teacher_factory(cfg.get("teacher"), default="cautious")
 
 
+def _teacher_class(cfg: dict[str, Any]) -> str:
+    """The dotted name of the config's teacher (for the manifest)."""
+    made = _teacher(cfg)
+    func = getattr(made, "func", made)
+    cls = func if isinstance(func, type) else type(func)
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
 def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[str, Any], *,
                          config: Path = DEFAULT_CONFIG, progress: bool = True) -> dict[str, Any]:
     """Hardening by DAgger from the cautious teacher (``method: dagger`` in the config).
@@ -234,7 +242,7 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
         "against": against,
         "config": str(config),
         "method": "dagger",
-        "teacher": {"class": "advtest.agents.teacher.CautiousTeacher", **cfg.get("teacher", {})},
+        "teacher": {"class": _teacher_class(cfg), **cfg.get("teacher", {})},
         "env_steps": int(state["steps"]),
         "wall_time_s": round(state["wall_s"], 1),
         "best_round": state["best_round"],
