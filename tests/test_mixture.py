@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pickle
 from collections import Counter
+from pathlib import Path
 
 import pytest
 
@@ -56,3 +57,31 @@ def test_adversary_selection_bounds():
         selection_bounds({"max_speed": 1})
     with pytest.raises(ValueError, match="unknown key 'collisions_env'"):
         selection_bounds({"collisions_env": 1})
+
+
+ATTACK_FAMILY = sorted(Path(__file__).resolve().parents[1].joinpath("scenarios",
+                                                                      "attack_family").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", ATTACK_FAMILY, ids=lambda p: p.stem)
+def test_attack_family_member_puts_an_adversary_next_to_the_target(path: Path) -> None:
+    """Each member is its lot-family twin with the adjacent neighbour pulling out."""
+    from advtest.scenario.loader import load_scenario
+    from advtest.scenario.sampling import sample_layout
+
+    spec = load_scenario(path)
+    twin = load_scenario(path.parents[1] / "family" / path.name)
+    assert spec.lot == twin.lot and spec.target == twin.target and spec.victim == twin.victim
+    for seed in range(20):
+        layout = sample_layout(spec, seed)
+        [adversary] = layout.adversaries
+        target = layout.target_slot
+        # In the target's row, one slot pitch away along the row.
+        gap = abs(adversary.pose.x_m - target.x_m)
+        assert abs(gap - layout.lot.slot_width_m) < 0.3, (seed, gap, layout.lot.slot_width_m)
+        assert abs(adversary.pose.y_m - target.y_m) < target.depth_m, seed
+
+
+def test_attack_family_covers_the_family_but_its_end_slots():
+    family = {p.name for p in ATTACK_FAMILY[0].parents[1].joinpath("family").glob("*.yaml")}
+    assert {p.name for p in ATTACK_FAMILY} == family - {"end_slots.yaml"}
