@@ -109,6 +109,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue an interrupted publish run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+    p = sub.add_parser("family", help="victims on every member of a lot family (no adversary)")
+    p.add_argument("--victim", action="append", default=None,
+                   help="victim (as for run); repeat for several (default: policies/victim.zip)")
+    p.add_argument("--family", type=Path, default=Path("scenarios/family"),
+                   help="folder of scenario files (default scenarios/family)")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes per member and victim (default 1000)")
+    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
+    p.add_argument("--workers", type=_positive, default=None,
+                   help="worker processes (default: the core count)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local worker processes or a Ray cluster (default local)")
+    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default runs/family; not with --publish)")
+    p.add_argument("--publish", action="store_true",
+                   help="write the committed reports/family (needs a clean git tree)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_trust_option(p)
+
     p = sub.add_parser("report", help="rebuild reports from run or study folders' records")
     p.add_argument("dirs", nargs="+", type=Path)
     p.add_argument("--baseline", type=Path, default=None,
@@ -340,6 +361,19 @@ def _dispatch(args: argparse.Namespace) -> int:
                 progress=not args.no_progress)
         if args.episode is None:
             _print_summary(results, args.out)
+        return 0
+    if args.command == "family":
+        from advtest.commands.family import family_command
+
+        if args.publish and args.out is not None:
+            raise ValueError("--publish writes reports/family: drop --out")
+        results = family_command(
+            victims=args.victim or ["victim"], family=args.family, episodes=args.episodes,
+            seed=args.seed, workers=args.workers or _workers_default(), backend=args.backend,
+            out=args.out, resume=args.resume, address=args.address,
+            progress=not args.no_progress, publish=args.publish)
+        _print_summary(results, args.out or Path("reports/family" if args.publish
+                                                 else "runs/family"))
         return 0
     if args.command == "study":
         from advtest.commands.study import study_command

@@ -40,9 +40,13 @@ def test_readme_is_short_and_links_the_reference_pages():
 def test_readme_study_table_is_generated_from_the_published_results():
     import json
 
-    from advtest.report.readme import readme_with_table
+    from advtest.report.readme import FAMILY_BEGIN, readme_with_table
 
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     results = json.loads((ROOT / "reports" / "study" / "results.json").read_text())
-    assert readme == readme_with_table(readme, results), (
-        "README's study table is stale: run `python -m advtest.report.readme`")
+    family_path = ROOT / "reports" / "family" / "results.json"
+    family = json.loads(family_path.read_text()) if family_path.is_file() else None
+    if family is not None:
+        assert FAMILY_BEGIN in readme, "README lacks the lot-family table of reports/family"
+    assert readme == readme_with_table(readme, results, family), (
+        "README's study or family table is stale: run `python -m advtest.report.readme`")

@@ -1,0 +1,85 @@
+"""``advtest family``: one or more victims on every member of a lot family, no adversary.
+
+The victim issue's table: for each victim and each scenario of the family folder (default
+``scenarios/family``) the runner plays ``--episodes`` fixed-seed episodes with the adversaries
+braking (none of the family's members has one), exactly as ``advtest run MEMBER --victim V``
+would, into ``OUT/<victim>/<member>/``. ``OUT/results.json`` holds one condition per
+(victim, member), named ``<member>`` for the first victim and ``<member> [<victim>]`` for the
+others; ``report.md``/``report.html`` are the usual reports over them. ``--publish`` writes the
+committed ``reports/family`` from a clean checkout (the README's table is generated from it by
+``python -m advtest.report.readme``), like ``advtest publish`` does for the study.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from advtest.harness.runner import RunSpec, execute, write_results
+from advtest.harness.study import command_line, condition_entry, provenance
+from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
+
+#: The lot family (issue #13) and where its published table lives.
+FAMILY = Path("scenarios/family")
+PUBLISHED_FAMILY = Path("reports/family")
+SCRATCH_FAMILY = Path("runs/family")
+
+
+def family_members(folder: Path) -> list[Path]:
+    """The scenario files of a family folder, sorted; ValueError if it has none."""
+    members = sorted(Path(folder).glob("*.yaml"))
+    if not members:
+        raise ValueError(f"{folder} holds no scenario (*.yaml) files")
+    return members
+
+
+def condition_name(member: str, victim: str, first: bool) -> str:
+    """``member`` for the first victim, ``member [victim]`` for the others."""
+    return member if first else f"{member} [{Path(victim).stem}]"
+
+
+def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, seed: int,
+                   workers: int, backend: str, out: Path | None, resume: bool,
+                   address: str | None, progress: bool = True,
+                   publish: bool = False) -> dict[str, Any]:
+    """Play every victim on every member; write results.json and the reports into ``out``.
+
+    Raises:
+        ValueError: no member, no victim, or ``out`` holds tracked files without ``publish``.
+        DirtyTreeError: ``publish`` from a checkout with uncommitted changes.
+    """
+    from advtest.report.build import write_reports
+
+    if not victims:
+        raise ValueError("advtest family needs at least one --victim")
+    members = family_members(family)
+    extra: dict[str, Any] = {"backend": backend, "workers": workers,
+                             "family": str(family), "victims": list(victims)}
+    if publish:
+        commit = clean_commit("advtest family --publish", REPO_ROOT)
+        out = REPO_ROOT / PUBLISHED_FAMILY
+        extra["git_commit"] = commit
+    else:
+        out = out or SCRATCH_FAMILY
+        tracked = tracked_files_under(out)
+        if tracked:
+            raise ValueError(f"advtest family does not write over files git tracks ({out} "
+                             f"holds {len(tracked)}, e.g. {tracked[0]}); use --publish for "
+                             f"{PUBLISHED_FAMILY}, or another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    conditions: dict[str, Any] = {}
+    records: dict[str, Any] = {}
+    for k, victim in enumerate(victims):
+        for path in members:
+            name = condition_name(path.stem, victim, k == 0)
+            spec = RunSpec(str(path), victim, "none", episodes, seed)
+            outcome = execute(spec, out / Path(victim).stem / path.stem, workers=workers,
+                              backend=backend, resume=resume, address=address,
+                              progress=progress, label=name)
+            conditions[name] = condition_entry(outcome)
+            records[name] = outcome.records
+    total = sum(c["wall_time_s"] for c in conditions.values())
+    extra["wall_time_s"] = round(total, 1)
+    results = write_results(out, conditions, provenance(command_line(), extra))
+    write_reports(out, results, records)
+    return results

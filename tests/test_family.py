@@ -1,0 +1,50 @@
+"""``advtest family``: victims over a family folder, results named per member and victim."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from advtest.cli import main
+from advtest.commands.family import family_command
+from advtest.report.readme import FAMILY_BEGIN, FAMILY_END, family_table
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_family_plays_every_member_for_every_victim(tmp_path):
+    family = tmp_path / "family"
+    family.mkdir()
+    for name in ("north_standard", "narrow_aisle"):
+        shutil.copy(ROOT / "scenarios" / "family" / f"{name}.yaml", family)
+    results = family_command(victims=["scripted", "random"], family=family, episodes=2, seed=3,
+                             workers=1, backend="local", out=tmp_path / "out", resume=False,
+                             address=None, progress=False)
+    assert list(results["conditions"]) == ["narrow_aisle", "north_standard",
+                                           "narrow_aisle [random]", "north_standard [random]"]
+    assert all(c["episodes"] == 2 and c["adversary"] == "none"
+               for c in results["conditions"].values())
+    assert (tmp_path / "out" / "random" / "north_standard" / "episodes.jsonl").is_file()
+    saved = json.loads((tmp_path / "out" / "results.json").read_text())
+    table = family_table(saved)
+    assert table.startswith(FAMILY_BEGIN) and table.endswith(FAMILY_END)
+    rows = [line for line in table.splitlines() if line.startswith("| narrow_aisle")
+            or line.startswith("| north_standard")]
+    assert len(rows) == 2 and all(row.count("|") == 4 for row in rows)  # member + 2 victims
+
+
+def test_family_refuses_an_empty_folder_and_publish_with_out(tmp_path, capsys):
+    with pytest.raises(ValueError, match="holds no scenario"):
+        family_command(victims=["scripted"], family=tmp_path, episodes=1, seed=0, workers=1,
+                       backend="local", out=tmp_path / "o", resume=False, address=None)
+    assert main(["family", "--publish", "--out", str(tmp_path / "o"), "--episodes", "1"]) != 0
+    assert "drop --out" in capsys.readouterr().err
+
+
+def test_family_does_not_write_over_tracked_files():
+    with pytest.raises(ValueError, match="does not write over files git tracks"):
+        family_command(victims=["scripted"], episodes=1, seed=0, workers=1, backend="local",
+                       out=ROOT / "reports" / "study", resume=False, address=None)
