@@ -167,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trust_option(p)
     p.add_argument("--seed", type=_non_negative, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/falsify"))
+    p.add_argument("--fail-on-found", action="store_true",
+                   help="exit 3 when a failure was found (for CI gates; default: exit 0)")
 
     p = sub.add_parser("harden", help="rounds of: train an adversary, fine-tune the victim")
     p.add_argument("--rounds", type=_positive, default=2)
@@ -417,7 +419,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from advtest.falsify import falsify_command
 
         return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
-                               max_examples=args.max_examples, seed=args.seed, out=args.out)
+                               max_examples=args.max_examples, seed=args.seed, out=args.out,
+                               fail_on_found=args.fail_on_found)
     if args.command == "harden":
         from advtest.paths import resolve_config
         from advtest.train.hardening import harden_rounds_command

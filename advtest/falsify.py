@@ -25,7 +25,7 @@ import math
 import shlex
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,12 +33,23 @@ from hypothesis import HealthCheck, Phase, given, reject, settings, target
 from hypothesis import seed as hypothesis_seed
 from hypothesis import strategies as st
 
+from advtest.harness.fixed import FixedEpisodes
 from advtest.harness.records import EpisodeRecord
+from advtest.scenario.free import (
+    FreeParameter,
+    Infeasible,
+    assign,
+    fixed_spec,
+    free_parameters,
+    place_environment,
+    spec_search_data,
+)
 from advtest.scenario.spec import ScenarioSpec
 
 #: Largest run seed the search draws (when a seed matters at all).
 MAX_RUN_SEED = 1_000_000
-_DISTRIBUTIONS = ("uniform", "randint", "choice")
+#: ``advtest falsify --fail-on-found`` exits with this when it found failures.
+EXIT_FOUND = 3
 
 
 class _Failure(Exception):
@@ -74,6 +85,8 @@ class FailingCase:
         record: The episode as the search played it.
         path: Where the scenario was written (after ``write``).
         reproduced: Whether the replay from the written file failed the same way.
+        deciding: The single parameter changes that make it pass (after
+            ``Falsifier.deciding_parameters``).
     """
 
     spec: ScenarioSpec
@@ -81,14 +94,15 @@ class FailingCase:
     record: EpisodeRecord
     path: Path | None = None
     reproduced: bool = False
+    deciding: list[DecidingChange] = field(default_factory=list)
+
+    @property
+    def mode(self) -> str:
+        """Its failure mode (:func:`failure_mode`)."""
+        return failure_mode(self.record)
 
 
 # --------------------------------------------------------------------------- free parameters
-
-
-def _is_distribution(value: Any) -> bool:
-    return (isinstance(value, dict) and len(value) == 1
-            and next(iter(value)) in _DISTRIBUTIONS)
 
 
 def _strategy_of(dist: dict[str, Any]) -> st.SearchStrategy[Any]:
@@ -100,60 +114,35 @@ def _strategy_of(dist: dict[str, Any]) -> st.SearchStrategy[Any]:
     return st.sampled_from(list(args))
 
 
-def _draw_fixed(draw: Any, data: Any) -> Any:
-    """A copy of spec data with every distribution replaced by a Hypothesis draw."""
-    if _is_distribution(data):
-        return draw(_strategy_of(data))
-    if isinstance(data, dict):
-        return {k: _draw_fixed(draw, v) for k, v in data.items()}
-    if isinstance(data, list):
-        return [_draw_fixed(draw, v) for v in data]
-    return data
+class _HypothesisDrawer:
+    """Draws the environment placement with Hypothesis (so it shrinks with the rest)."""
 
+    def __init__(self, draw: Any) -> None:
+        self.draw = draw
 
-def _place_environment(draw: Any, data: dict[str, Any]) -> None:
-    """Replace a random placement of parked cars by explicit, drawn slots and facings."""
-    from advtest.scenario.checks import free_env_offsets
+    def value(self, distribution: dict[str, Any]) -> Any:
+        return self.draw(_strategy_of(distribution))
 
-    env = data.get("environment_vehicles") or {}
-    facing = env.get("facing")
-    facings = st.sampled_from(["in", "out"])
-    if env.get("slots") is not None:
-        slots = [{"offset": s["offset"],
-                  "facing": s.get("facing") or facing or draw(facings)} for s in env["slots"]]
-    else:
-        count = int(env.get("count") or 0)
-        target = data["target"]
-        rows = data["lot"]["rows"]
-        side = target.get("row") or rows[0]["side"]
-        n_slots = next(int(r["slots"]) for r in rows if r["side"] == side)
-        taken = {int(a["slot_offset"]) for a in data.get("adversaries") or []}
-        free = free_env_offsets(int(target["index"]), n_slots, int(env.get("within", 2)), taken)
-        if count > len(free):
-            reject()
-        offsets = draw(st.lists(st.sampled_from(free), unique=True, min_size=count,
-                                max_size=count)) if count else []
-        slots = [{"offset": o, "facing": facing or draw(facings)} for o in sorted(offsets)]
-    data["environment_vehicles"] = {"within": env.get("within", 2), "slots": slots}
+    def subset(self, values: list[int], size: int) -> list[int]:
+        return list(self.draw(st.lists(st.sampled_from(values), unique=True, min_size=size,
+                                       max_size=size)))
 
 
 def fixed_scenarios(spec: ScenarioSpec) -> st.SearchStrategy[ScenarioSpec]:
     """Fixed scenarios within ``spec``'s distributions (its ``expect`` section dropped)."""
-    from advtest.scenario.dump import fix_layout_spec, spec_to_data
     from advtest.scenario.errors import ScenarioError
 
-    base = spec_to_data(spec)
-    base.pop("expect", None)
+    base = spec_search_data(spec)
+    parameters = free_parameters(base)
 
     @st.composite
     def draws(draw: Any) -> ScenarioSpec:
-        data = _draw_fixed(draw, base)
-        _place_environment(draw, data)
+        data = assign(base, parameters, [draw(_strategy_of({p.kind: list(p.args)}))
+                                         for p in parameters])
         try:
-            candidate = ScenarioSpec.model_validate(data)
-            # Normalise through the sampler: whatever is left random becomes a value.
-            return fix_layout_spec(candidate, candidate.sample(0))
-        except ScenarioError:
+            place_environment(data, _HypothesisDrawer(draw))
+            return fixed_spec(data)
+        except (ScenarioError, Infeasible):
             reject()
             raise  # unreachable: reject() raises
 
@@ -167,35 +156,68 @@ def _random_acting(kind: str) -> bool:
     return kind == "random"
 
 
+def failure_mode(record: EpisodeRecord) -> str:
+    """The failure mode of an episode the victim did not park in.
+
+    The termination (``victim_collision``, ``timeout``, ``policy_fault``), what the victim hit
+    first for a collision, and the target alignment, e.g. ``victim_collision-wall-rear``.
+    """
+    parts = [record.termination]
+    if record.termination == "victim_collision":
+        parts.append(record.victim_hit or record.victim_impact_with or "unknown")
+    parts.append(record.alignment)
+    return "-".join(str(p) for p in parts)
+
+
+_MODE_CLASSES: dict[str, type[_Failure]] = {}
+
+
+def _mode_exception(record: EpisodeRecord) -> _Failure:
+    # Hypothesis tells failures apart by exception type (and raising line): one class per mode
+    # makes it shrink each mode on its own.
+    mode = failure_mode(record)
+    cls = _MODE_CLASSES.get(mode)
+    if cls is None:
+        base = _KINDS.get(record.termination, _Failure)
+        cls = _MODE_CLASSES[mode] = type(f"Failure[{mode}]", (base,), {})
+    return cls(mode)
+
+
 class Falsifier:
-    """Searches one scenario for victim failures against one adversary."""
+    """Searches one scenario for victim failures against one adversary.
+
+    Attributes:
+        passing: ``(fixed scenario, run seed)`` of the episodes the victim parked in.
+    """
 
     def __init__(self, spec: ScenarioSpec, *, victim: str, adversary: str,
                  default_seed: int = 0) -> None:
-        from advtest.harness.runner import RunSpec, load_run_policies
-
         self.spec = spec
         self.victim = victim
         self.adversary = adversary
         self.default_seed = default_seed
-        self.policies = load_run_policies(RunSpec("<falsify>", victim, adversary, 1, 0))
-        self.played = 0
+        self.episodes = FixedEpisodes(victim=victim, adversary=adversary, label="<falsify>")
+        self.passing: list[tuple[ScenarioSpec, int]] = []
+
+    @property
+    def played(self) -> int:
+        """Episodes played so far."""
+        return self.episodes.played
 
     def play(self, fixed: ScenarioSpec, run_seed: int) -> EpisodeRecord:
         """Episode 0 of the one-episode run of ``fixed`` seeded ``run_seed``.
 
-        This is ``advtest.harness.runner.play_episodes`` on a spec held in memory, exactly what
-        ``advtest run FILE --episodes 1 --seed run_seed`` plays once ``fixed`` is written.
+        Exactly what ``advtest run FILE --episodes 1 --seed run_seed`` plays once ``fixed`` is
+        written.
         """
-        from advtest.harness import runner
-
-        spec = runner.RunSpec("<falsify>", self.victim, self.adversary, 1, run_seed)
-        data = runner.play_episodes(spec, fixed, self.policies, 0)[0]
-        self.played += 1
-        return EpisodeRecord.from_dict(data)
+        return self.episodes.play(fixed, run_seed)
 
     def search(self, *, max_examples: int, seed: int) -> list[FailingCase]:
-        """Run the Hypothesis search; one minimal case per kind of failure found."""
+        """Run the Hypothesis search; one minimal case per failure mode found.
+
+        Modes are :func:`failure_mode`; Hypothesis shrinks each on its own. Cases come sorted
+        by mode.
+        """
         seeds: st.SearchStrategy[int]
         if _random_acting(self.adversary) or _random_acting(self.victim):
             seeds = st.integers(0, MAX_RUN_SEED)
@@ -215,8 +237,10 @@ class Falsifier:
             if record.min_distance_av_m is not None:
                 target(-float(record.min_distance_av_m), label="-min A-V distance (m)")
             if not record.success:
-                last[record.termination] = FailingCase(fixed, run_seed, record)
-                raise _KINDS.get(record.termination, _Failure)(record.termination)
+                # Hypothesis replays each shrunk failure last: this keeps the minimal one.
+                last[failure_mode(record)] = FailingCase(fixed, run_seed, record)
+                raise _mode_exception(record)
+            self.passing.append((fixed, run_seed))
 
         try:
             victim_parks()
@@ -224,6 +248,134 @@ class Falsifier:
             if not _only_failures(exc):
                 raise
         return [last[k] for k in sorted(last)]
+
+    def deciding_parameters(self, case: FailingCase) -> list[DecidingChange]:
+        """The single free-parameter changes that make a failing case pass.
+
+        For every free parameter of the scenario, the case is replayed (same run seed, the
+        same parked cars where they still fit) with that one parameter moved to the value of
+        the nearest passing example of the search, and, if that does not flip it, to the
+        parameter's other values (``choice``/``randint``, at most four) or to its range's
+        ends and middle (``uniform``). A change is *deciding* when the victim then parks.
+        """
+        from advtest.scenario.errors import ScenarioError
+
+        base = spec_search_data(self.spec)
+        parameters = free_parameters(base)
+        if not parameters:
+            return []
+        failing = spec_search_data(case.spec)
+        values = values_at(failing, parameters)
+        neighbour = self._nearest_passing(parameters, values)
+        trials: list[tuple[int, Any]] = []
+        for i, parameter in enumerate(parameters):
+            candidates = [] if neighbour is None else [neighbour[i]]
+            candidates += _alternatives(parameter)
+            seen = {_key(values[i])}
+            for value in candidates:
+                if _key(value) not in seen:
+                    seen.add(_key(value))
+                    trials.append((i, value))
+        playable: list[tuple[int, Any, ScenarioSpec]] = []
+        for i, value in trials:
+            changed = list(values)
+            changed[i] = value
+            data = assign(base, parameters, changed)
+            try:
+                place_environment(data, _ReplayDrawer(failing))
+                playable.append((i, value, fixed_spec(data)))
+            except (ScenarioError, Infeasible):
+                continue  # the change leaves the scenario's support (a car off the row)
+        records = self.episodes.play_many([(fixed, case.run_seed) for *_, fixed in playable])
+        decided: dict[int, DecidingChange] = {}
+        for (i, value, _), record in zip(playable, records, strict=True):
+            if record.success and i not in decided:
+                decided[i] = DecidingChange(parameters[i].name, values[i], value)
+        case.deciding = [decided[i] for i in sorted(decided)]
+        return case.deciding
+
+    def _nearest_passing(self, parameters: list[FreeParameter],
+                         values: list[Any]) -> list[Any] | None:
+        best: tuple[float, list[Any]] | None = None
+        for fixed, _ in self.passing:
+            other = values_at(spec_search_data(fixed), parameters)
+            distance = sum(_distance(p, a, b) for p, a, b in zip(parameters, values, other,
+                                                                   strict=True))
+            if best is None or distance < best[0]:
+                best = (distance, other)
+        return None if best is None else best[1]
+
+
+@dataclass(frozen=True)
+class DecidingChange:
+    """A single parameter change that turns a failing case into a passing one."""
+
+    parameter: str
+    failing_value: Any
+    passing_value: Any
+
+    def describe(self) -> str:
+        """``name: failing -> passing``."""
+        return f"{self.parameter}: {_show(self.failing_value)} -> {_show(self.passing_value)}"
+
+
+def _show(value: Any) -> str:
+    return str(round(value, 3)) if isinstance(value, float) else str(value)
+
+
+def _key(value: Any) -> Any:
+    return round(value, 9) if isinstance(value, float) else value
+
+
+def _alternatives(parameter: FreeParameter) -> list[Any]:
+    if parameter.kind == "uniform":
+        lo, hi = float(parameter.args[0]), float(parameter.args[1])
+        return [lo, (lo + hi) / 2.0, hi]
+    return list(parameter.values)[:4]
+
+
+def _distance(parameter: FreeParameter, a: Any, b: Any) -> float:
+    """Distance of two values of a parameter: range-scaled for ``uniform``, else 0 or 1."""
+    if parameter.kind == "uniform":
+        span = float(parameter.args[1]) - float(parameter.args[0])
+        return abs(float(a) - float(b)) / span if span > 0 else 0.0
+    return 0.0 if a == b else 1.0
+
+
+def values_at(data: dict[str, Any], parameters: Sequence[FreeParameter]) -> list[Any]:
+    """The value at each parameter's path in the data of a fixed spec."""
+    values = []
+    for parameter in parameters:
+        if parameter.path == ("environment_vehicles", "count"):
+            # A fixed spec lists its parked cars instead.
+            values.append(len(data["environment_vehicles"]["slots"]))
+            continue
+        node: Any = data
+        for key in parameter.path:
+            node = node[key]
+        values.append(node)
+    return values
+
+
+class _ReplayDrawer:
+    """Places the parked cars of a failing case again, where they still fit."""
+
+    def __init__(self, failing: dict[str, Any]) -> None:
+        slots = (failing.get("environment_vehicles") or {}).get("slots") or []
+        self.offsets = [int(s["offset"]) for s in slots]
+        self.facings = [s.get("facing") or "in" for s in slots]
+
+    def value(self, distribution: dict[str, Any]) -> Any:
+        # Facings in slot order; a car more than the case had faces as the first choice.
+        if self.facings:
+            return self.facings.pop(0)
+        ((_, args),) = distribution.items()
+        return args[0]
+
+    def subset(self, values: list[int], size: int) -> list[int]:
+        kept = [o for o in self.offsets if o in values][:size]
+        rest = sorted((o for o in values if o not in kept), key=lambda o: (abs(o), o))
+        return kept + rest[:size - len(kept)]
 
 
 def _only_failures(exc: BaseException) -> bool:
@@ -257,7 +409,11 @@ def write_case(case: FailingCase, out: Path, k: int, *, source: str, victim: str
     path = out / f"{name}.yaml"
     command = replay_run_command(path, victim=victim, adversary=adversary,
                                  run_seed=case.run_seed)
-    header = (f"# Found by advtest falsify; no distributions left. Replay:\n#   {command}\n")
+    header = (f"# Found by advtest falsify (mode {case.mode}); no distributions left. Replay:\n"
+              f"#   {command}\n")
+    if case.deciding:
+        header += "# Deciding parameters (each change alone makes the victim park):\n" + "".join(
+            f"#   {change.describe()}\n" for change in case.deciding)
     path.write_text(header + dump_scenario(ScenarioSpec.model_validate(
         fixed.model_dump(mode="json", exclude_none=True))), encoding="utf-8")
     load_scenario(path)  # raises a located ScenarioError if the file were invalid
@@ -285,12 +441,15 @@ def confirm_case(case: FailingCase, *, victim: str, adversary: str) -> EpisodeRe
 
 
 def falsify_command(scenario: str, *, adversary: str, victim: str, max_examples: int,
-                    seed: int, out: Path) -> int:
+                    seed: int, out: Path, fail_on_found: bool = False) -> int:
     """``advtest falsify``: search, write, validate and replay minimal failing cases.
 
+    Each distinct failure mode gets its own minimal case, written to ``OUT``, replayed, and
+    explained by its deciding parameters.
+
     Returns:
-        0 when the search ran (whether or not it found failures) and every written case
-        reproduced; 1 when a written case did not reproduce (a determinism bug).
+        1 when a written case did not reproduce (a determinism bug); else ``EXIT_FOUND`` (3)
+        when ``fail_on_found`` and a failure was found; else 0.
     """
     from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
@@ -299,7 +458,8 @@ def falsify_command(scenario: str, *, adversary: str, victim: str, max_examples:
     spec = load_scenario(path)
     falsifier = Falsifier(spec, victim=victim, adversary=adversary, default_seed=seed)
     cases = falsifier.search(max_examples=max_examples, seed=seed)
-    print(f"advtest falsify: {falsifier.played} episodes of {path} (victim {victim}, adversary "
+    searched = falsifier.played
+    print(f"advtest falsify: {searched} episodes of {path} (victim {victim}, adversary "
           f"{adversary}, {max_examples} examples, seed {seed}): "
           f"{len(cases)} minimal failing case(s)")
     if not cases:
@@ -308,14 +468,20 @@ def falsify_command(scenario: str, *, adversary: str, victim: str, max_examples:
     out.mkdir(parents=True, exist_ok=True)
     status = 0
     for k, case in enumerate(cases):
+        falsifier.deciding_parameters(case)
         written = write_case(case, out, k, source=str(path), victim=victim, adversary=adversary)
         replayed = confirm_case(case, victim=victim, adversary=adversary)
         verdict = "reproduced" if case.reproduced else (
             f"DID NOT REPRODUCE (replay: {replayed.termination}, {replayed.steps} steps)")
-        print(f"  {case.record.termination} after {case.record.steps} steps, {verdict}: "
-              f"{written}\n    {replay_run_command(written, victim=victim, adversary=adversary, run_seed=case.run_seed)}")  # noqa: E501
+        deciding = ("; ".join(c.describe() for c in case.deciding)
+                    or "none (no single parameter change makes it pass)")
+        print(f"  [{case.mode}] {case.record.termination} after {case.record.steps} steps, "
+              f"{verdict}: {written}\n    deciding: {deciding}\n"
+              f"    {replay_run_command(written, victim=victim, adversary=adversary, run_seed=case.run_seed)}")  # noqa: E501
         if not case.reproduced:
             status = 1
+    print(f"  ({falsifier.played - searched} more episodes to find the deciding parameters)")
     if status:
         print("advtest falsify: a case did not reproduce; please report it", file=sys.stderr)
-    return status
+        return status
+    return EXIT_FOUND if fail_on_found else 0

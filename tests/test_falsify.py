@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shlex
@@ -12,7 +13,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 
 from advtest.cli import main
-from advtest.falsify import Falsifier, falsify_command, fixed_scenarios
+from advtest.falsify import EXIT_FOUND, FailingCase, Falsifier, falsify_command, fixed_scenarios
 from advtest.scenario import dump_scenario, load_scenario, load_scenario_text
 
 REPO = Path(__file__).resolve().parents[1]
@@ -98,14 +99,17 @@ def test_search_is_deterministic_and_shrinks(tmp_path):
         falsifier = Falsifier(spec, victim="scripted", adversary="random")
         runs.append(falsifier.search(max_examples=10, seed=3))
     first, second = runs
-    assert [c.record.termination for c in first] == ["timeout"]
+    # One minimal case per failure mode: a timeout parking nose-in and one reversing in.
+    assert [c.mode for c in first] == ["timeout-front", "timeout-rear"]
     assert [(c.spec, c.run_seed) for c in first] == [(c.spec, c.run_seed) for c in second]
-    (case,) = first
-    # Shrunk to the simplest draw: the lowest target index, the first choices, the seed 0.
-    assert case.run_seed == 0
-    assert case.spec.target.index == 2 and case.spec.target.alignment == "front"
-    assert case.spec.adversaries[0].slot_offset == -1 and case.spec.adversaries[0].facing == "in"
-    assert case.spec.victim.distance == 10.0
+    for case, alignment in zip(first, ("front", "rear"), strict=True):
+        # Each shrunk to the simplest draw of its mode: the lowest target index, the first
+        # choices, the seed 0.
+        assert case.run_seed == 0
+        assert case.spec.target.index == 2 and case.spec.target.alignment == alignment
+        assert case.spec.adversaries[0].slot_offset == -1
+        assert case.spec.adversaries[0].facing == "in"
+        assert case.spec.victim.distance == 10.0
 
 
 def test_cli_reports_no_failure_cleanly(tmp_path, capsys):
@@ -124,3 +128,81 @@ def test_cli_reports_no_failure_cleanly(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "1 episodes of" in printed and "0 minimal failing case(s)" in printed
     assert not (tmp_path / "none").exists()
+
+
+def _short_timeout(tmp_path: Path) -> Path:
+    # The scripted parker cannot park within 3 s: every example fails (a timeout).
+    path = tmp_path / "short.yaml"
+    path.write_text(ADJACENT.read_text().replace("episode: {timeout: 120,",
+                                                 "episode: {timeout: 3,"))
+    return path
+
+
+def test_fail_on_found_exits_non_zero_when_failures_are_found(tmp_path, capsys):
+    path = _short_timeout(tmp_path)
+    common = ["falsify", str(path), "--victim", "scripted", "--max-examples", "3"]
+    assert main([*common, "--out", str(tmp_path / "a")]) == 0  # default unchanged
+    capsys.readouterr()
+    assert main([*common, "--out", str(tmp_path / "b"), "--fail-on-found"]) == EXIT_FOUND
+    printed = capsys.readouterr().out
+    # Every distinct mode gets its own minimal YAML, with its mode in the header.
+    written = sorted((tmp_path / "b").glob("*.yaml"))
+    modes = [p.read_text().split("(mode ")[1].split(")")[0] for p in written]
+    assert len(set(modes)) == len(modes) == len(re.findall(r"^  \[", printed, re.M))
+    assert {"timeout-front", "timeout-rear"} <= set(modes)
+    # No single parameter makes a 3 s episode long enough.
+    for mode in ("timeout-front", "timeout-rear"):
+        assert re.search(rf"\[{mode}\].*\n    deciding: none", printed), printed
+    # Nothing failing, --fail-on-found still exits 0 (see test_cli_reports_no_failure_cleanly).
+
+
+def test_deciding_parameters_name_the_parameter_that_flips_the_outcome(monkeypatch):
+    spec = load_scenario(ADJACENT)
+    falsifier = Falsifier(spec, victim="scripted", adversary="none")
+    template = falsifier.play(next(iter(_fixed(spec, 1))), 0)
+
+    def outcome(fixed, run_seed):
+        # A victim that fails exactly when it starts more than 13 m from the target.
+        fails = fixed.victim.distance > 13.0
+        return dataclasses.replace(template, success=not fails,
+                                   termination="timeout" if fails else "success")
+
+    monkeypatch.setattr(falsifier.episodes, "play_many",
+                        lambda cases: [outcome(f, s) for f, s in cases])
+    failing_spec, passing_spec = _fixed(spec, 2)
+    failing_spec = _with(failing_spec, victim={"distance": 15.5, "lateral": 0.4,
+                                               "heading": 3.0})
+    passing_spec = _with(passing_spec, victim={"distance": 11.0, "lateral": -0.2,
+                                               "heading": -4.0})
+    falsifier.passing.append((passing_spec, 0))
+    case = FailingCase(failing_spec, 0, outcome(failing_spec, 0))
+    changes = falsifier.deciding_parameters(case)
+    assert [c.parameter for c in changes] == ["victim.distance"]
+    # The passing neighbour's value is tried first.
+    assert changes[0].failing_value == 15.5 and changes[0].passing_value == 11.0
+    assert changes[0].describe() == "victim.distance: 15.5 -> 11.0"
+    # A case that every single change leaves failing has no deciding parameter.
+    monkeypatch.setattr(falsifier.episodes, "play_many",
+                        lambda cases: [outcome(_with(f, victim={"distance": 15.5}), s)
+                                       for f, s in cases])
+    assert falsifier.deciding_parameters(case) == []
+
+
+def _fixed(spec, n):
+    from hypothesis import find
+
+    found = []
+
+    def collect(fixed):
+        found.append(fixed)
+        return len(found) >= n
+
+    find(fixed_scenarios(spec), collect, settings=settings(database=None, max_examples=50))
+    return found[:n]
+
+
+def _with(spec, **sections):
+    data = spec.model_dump(mode="json", exclude_none=True)
+    for key, values in sections.items():
+        data[key].update(values)
+    return type(spec).model_validate(data)

@@ -20,7 +20,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -209,21 +209,32 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
                   start: int) -> list[dict[str, Any]]:
     """Play the chunk beginning at ``start`` of ``spec`` on a loaded scenario and policies.
 
-    The pure core of every backend (and of ``advtest falsify``, which plays specs held in
-    memory): records as dicts, in index order.
+    The pure core of every backend: records as dicts, in index order.
+    """
+    stop = min(start + CHUNK, spec.episodes)
+    return play_cases([(spec, scenario, i) for i in range(start, stop)], policies)
+
+
+def play_cases(cases: Sequence[tuple[RunSpec, Any, int]],
+               policies: _Policies) -> list[dict[str, Any]]:
+    """Play episode ``i`` of each ``(run spec, loaded scenario, i)``, ``CHUNK`` at a time.
+
+    Each episode is played exactly as in its own run (layout from ``episode_seed(spec.seed,
+    i)``, the same per-episode adversary RNG), in lockstep batches of up to ``CHUNK`` episodes.
+    Used by :func:`play_episodes` and by ``advtest falsify`` and ``advtest estimate``, which
+    play fixed specs held in memory. Returns records as dicts, in the order of ``cases``.
     """
     from advtest.harness.lockstep import play_lockstep
     from advtest.scenario.sampling import sample_layout
 
-    stop = min(start + CHUNK, spec.episodes)
-    seeds = {i: episode_seed(spec.seed, i) for i in range(start, stop)}
+    seeds = {k: episode_seed(spec.seed, i) for k, (spec, _, i) in enumerate(cases)}
 
-    def bounded(i: int) -> tuple[int, Any]:
-        layout = sample_layout(scenario, seeds[i])
+    def bounded(k: int) -> tuple[int, Any]:
+        layout = sample_layout(cases[k][1], seeds[k])
         check_episode_steps(layout.episode.max_steps)
-        return i, layout
+        return k, layout
 
-    jobs = (bounded(i) for i in range(start, stop))
+    jobs = (bounded(k) for k in range(len(cases)))
     rngs: dict[int, np.random.Generator] = {}
     adversary = policies.adversary
     if isinstance(adversary, EpisodeRandom):
@@ -244,9 +255,10 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
                 if guard is not None and guard.error and described.startswith(guard.who):
                     match.fault_description = guard.error
                     break
-        records[finished.key] = record_from_match(match, finished.key, seeds[finished.key],
+        spec, scenario, index = cases[finished.key]
+        records[finished.key] = record_from_match(match, index, seeds[finished.key],
                                                   spec, scenario.sha256 or "")
-    return [asdict(records[i]) for i in sorted(records)]
+    return [asdict(records[k]) for k in sorted(records)]
 
 
 def check_episode_steps(max_steps: int) -> None:
