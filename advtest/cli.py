@@ -170,6 +170,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fail-on-found", action="store_true",
                    help="exit 3 when a failure was found (for CI gates; default: exit 0)")
 
+    p = sub.add_parser("estimate", help="estimate the victim's failure probability under the "
+                                        "scenario's distributions (importance sampling)")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes in all, cross-entropy stages included (default 1000)")
+    p.add_argument("--seed", type=_non_negative, default=0)
+    p.add_argument("--method", choices=("is", "mc"), default="is",
+                   help="is: importance sampling with a cross-entropy proposal (default); "
+                        "mc: plain Monte Carlo, the episodes of `advtest run`")
+    p.add_argument("--stages", type=_non_negative, default=3,
+                   help="cross-entropy stages before the final one (default 3)")
+    p.add_argument("--defensive", type=float, default=0.1,
+                   help="nominal share of the proposal; weights stay below 1/this (default 0.1)")
+    _add_trust_option(p)
+    p.add_argument("--out", type=Path, default=Path("runs/estimate"))
+
     p = sub.add_parser("harden", help="rounds of: train an adversary, fine-tune the victim")
     p.add_argument("--rounds", type=_positive, default=2)
     p.add_argument("--victim", type=Path, default=Path("policies/victim.zip"))
@@ -421,6 +439,16 @@ def _dispatch(args: argparse.Namespace) -> int:
         return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
                                max_examples=args.max_examples, seed=args.seed, out=args.out,
                                fail_on_found=args.fail_on_found)
+    if args.command == "estimate":
+        from advtest.estimate import estimate_command
+
+        if not 0.0 < args.defensive <= 1.0:
+            print(f"advtest: --defensive must be in (0, 1], got {args.defensive}",
+                  file=sys.stderr)
+            return 1
+        return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
+                                episodes=args.episodes, seed=args.seed, method=args.method,
+                                out=args.out, stages=args.stages, defensive=args.defensive)
     if args.command == "harden":
         from advtest.paths import resolve_config
         from advtest.train.hardening import harden_rounds_command
