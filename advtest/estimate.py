@@ -12,11 +12,12 @@ fault). Two methods:
   ``randint``/``choice`` a categorical one; the placement of randomly placed cars, their facings
   and the run seed (the adversary's random stream) are always drawn from the nominal law, so
   they cancel from the likelihood ratio. A share of the episodes (``ce_share``) is spent over
-  ``stages`` CE stages: each plays a batch from the current proposal, takes as elite the
-  episodes scoring at least the ``1 - rho`` quantile of a failure score (1 for a failure, below
-  1 for how nearly a success failed, see :func:`failure_score`), or every failure once enough
-  fail, and refits the proposal to the elite weighted by their likelihood ratios (Beta by
-  weighted moments, categorical by weighted frequencies, smoothed with the previous fit). The
+  ``stages`` CE stages: each plays a batch from the current proposal, then, over all the CE
+  episodes so far, takes as elite those scoring at least the ``1 - rho`` quantile of a failure
+  score (1 for a failure, below 1 for how nearly a success failed, see
+  :func:`failure_score`), or the failures alone once there are five, and refits the proposal
+  to the elite weighted by their likelihood ratios (Beta by weighted moments, categorical by
+  weighted frequencies, smoothed with the previous fit). The
   remaining episodes are drawn from the *defensive mixture* ``q = lambda p + (1 - lambda) g``
   of the nominal law ``p`` and the final proposal ``g``, so that every likelihood ratio
   ``w = p / q`` is at most ``1 / lambda``; the estimate is the mean of ``w * failed`` over
@@ -159,8 +160,15 @@ def likelihood_ratios(proposal: Proposal, x: np.ndarray) -> np.ndarray:
     return 1.0 / (lam + (1.0 - lam) * ratio)
 
 
-def ce_level(scores: np.ndarray, rho: float, threshold: float = 1.0) -> float:
-    """The CE level: the ``1 - rho`` quantile of the scores, at most the failure threshold."""
+def ce_level(scores: np.ndarray, rho: float, threshold: float = 1.0,
+             min_failures: int = 5) -> float:
+    """The CE level: the ``1 - rho`` quantile of the scores, at most the failure threshold.
+
+    Once at least ``min_failures`` scores reach the threshold the level is the threshold: the
+    elite are the failures alone (a near-miss score only guides the search until then).
+    """
+    if int(np.sum(scores >= threshold)) >= min_failures:
+        return float(threshold)
     return float(min(np.quantile(scores, 1.0 - rho, method="higher"), threshold))
 
 
@@ -348,8 +356,13 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
         stage = Stage(proposal, x, weights, np.asarray(scores, float), np.asarray(failed, bool))
         history.append(stage)
         if k < stages:
-            stage.level = ce_level(stage.scores, rho)
-            proposal = ce_update(proposal, x, weights, stage.scores >= stage.level,
+            # Every CE episode so far, each weighted against the proposal it was drawn from:
+            # the few failures of one stage are too few to fit to.
+            pooled_x = np.concatenate([s.x for s in history])
+            pooled_w = np.concatenate([s.weights for s in history])
+            pooled_scores = np.concatenate([s.scores for s in history])
+            stage.level = ce_level(pooled_scores, rho)
+            proposal = ce_update(proposal, pooled_x, pooled_w, pooled_scores >= stage.level,
                                  smoothing=smoothing)
     final = history[-1]
     return CrossEntropyResult(importance_estimate(final.failed, final.weights, confidence),
