@@ -8,11 +8,17 @@ a *fixed* scenario (no distribution left, see :func:`advtest.scenario.fix_layout
 played as exactly the one-episode run ``advtest run FILE --episodes 1 --seed S`` would play
 (episode seed ``episode_seed(S, 0)``, the same per-episode adversary RNG), so what the search
 finds reproduces. ``hypothesis.target`` steers toward large final position errors and small
-adversary-victim distances; Hypothesis then shrinks each kind of failure (victim collision,
-timeout, policy fault) to a minimal example.
+adversary-victim distances; Hypothesis then shrinks each *failure mode* to a minimal example
+(:func:`failure_mode`: the termination, victim collision, timeout or policy fault; what the
+victim hit; the target alignment), each mode raising its own exception class so that several
+distinct failures of one kind are kept apart.
 
 For every minimal failing case the fixed scenario is written to ``OUT/<name>-falsified-<k>.yaml``,
-validated, replayed with the runner to confirm the failure, and its replay command printed. The
+validated, replayed with the runner to confirm the failure, and its replay command printed,
+with its *deciding parameters* (:meth:`Falsifier.deciding_parameters`): the free parameters
+whose change alone, to a passing neighbour's value or across the parameter's range, makes the
+victim park. ``--fail-on-found`` makes the command exit ``EXIT_FOUND`` (3) when it found a
+failure, for CI gates; by default it exits 0 whether or not it found any. The
 search is deterministic for a ``--seed`` (``hypothesis.seed``, no example database) and a given
 advtest version: Hypothesis also mixes literal constants of the imported local modules into its
 draws, so editing the code (or calling ``falsify_command`` inside a larger Python session) can
