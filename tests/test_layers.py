@@ -31,8 +31,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("advtest.report",),
     ("advtest.train",),
     # Top floor: command bodies and entry points.
-    ("advtest.strategies", "advtest.falsify", "advtest.bench", "advtest.commands",
-     "advtest.attack", "advtest.pytest_plugin", "advtest.cli"),
+    ("advtest.strategies", "advtest.falsify", "advtest.estimate", "advtest.bench",
+     "advtest.commands", "advtest.attack", "advtest.pytest_plugin", "advtest.cli"),
 )
 
 #: Upward imports known today, each fixed by the lead in the engine rooms (issue #18.1); remove
