@@ -213,3 +213,39 @@ def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
     assert entry["method"] == "ppo" and entry["env_steps"] == 256
     assert set(entry["eval_2"]) == {"random", "none"}
     assert (tmp_path / "curves" / "ppo_hardened_curve.csv").exists()
+
+
+def test_family_imitation_resumes_after_a_stop_during_a_fit(tmp_path: Path, monkeypatch) -> None:
+    """Episodes collected before a stop are kept: the resumed run plays no round twice."""
+    from advtest.train import victim as victim_module
+
+    config = dict(TINY_VICTIM, scenarios=["scenarios/family/north_standard.yaml", "nominal"])
+    config["ppo"] = dict(TINY_VICTIM["ppo"], total_timesteps=0)
+    config = _write(tmp_path / "family.yaml", config)
+    reference = victim_module.train_victim(config, tmp_path / "a.zip", progress=False)
+
+    real_fit = victim_module.behaviour_clone
+    calls = {"n": 0}
+
+    def stop_in_the_second_fit(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt  # the session stops while fitting after DAgger round 1
+        return real_fit(*args, **kwargs)
+
+    monkeypatch.setattr(victim_module, "behaviour_clone", stop_in_the_second_fit)
+    with pytest.raises(KeyboardInterrupt):
+        victim_module.train_victim(config, tmp_path / "b.zip", progress=False)
+    monkeypatch.setattr(victim_module, "behaviour_clone", real_fit)
+    real_collect = victim_module.collect
+    played: list[int] = []
+
+    def counting_collect(*args, **kwargs):
+        played.append(len(args[3]))
+        return real_collect(*args, **kwargs)
+
+    monkeypatch.setattr(victim_module, "collect", counting_collect)
+    resumed = victim_module.train_victim(config, tmp_path / "b.zip", progress=False)
+    assert played == []  # both rounds' episodes were on disk
+    assert resumed["env_steps"] == reference["env_steps"]
+    assert resumed["eval_by_scenario"].keys() == {"north_standard", "nominal"}

@@ -280,16 +280,18 @@ def behaviour_clone(model: Any, data: Dataset, epochs: int, batch_size: int, lr:
         for start in range(0, n, batch_size):
             idx = perm[start:start + batch_size]
             features = policy.extract_features(obs_t[idx])
-            latent_pi, latent_vf = policy.mlp_extractor(features)
+            # Each head's network only where its loss is fitted (half the work after the value
+            # epochs): the same gradients as the shared forward pass.
             if epoch < epochs:
-                mean = policy.action_net(latent_pi)
+                mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
                 loss = (((mean - act_t[idx]) ** 2) * weights).mean()
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
                 loss_value = float(loss.detach())
             if epoch < value_epochs:
-                value = policy.value_net(latent_vf).squeeze(-1)
+                value = policy.value_net(policy.mlp_extractor.forward_critic(features))
+                value = value.squeeze(-1)
                 vloss = ((value - ret_t[idx]) ** 2).mean()
                 vopt.zero_grad()
                 vloss.backward()
@@ -427,23 +429,33 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         noise = np.asarray(bc["action_noise"], dtype=np.float32)
         data = Dataset()
         rounds_done = int(state.get("bc_rounds_done", -1))
+        collected = int(state.get("collected_round", -1))
         data_path = work / "data.npz"
-        if rounds_done >= 0 and data_path.exists() and (work / "bc_round.zip").exists():
-            # Resume between rounds: the aggregated data and the student fitted to it.
+        keep = len(scenarios) > 1  # the family run is long: keep what a stop would lose
+        if collected >= 0 and data_path.exists():
+            # Resume: the episodes collected so far, and the student fitted to them if any.
             data = Dataset.load(data_path)
-            model = PPO.load(str(work / "bc_round.zip"), env=vec, device="cpu")
+            if rounds_done >= 0 and (work / "bc_round.zip").exists():
+                model = PPO.load(str(work / "bc_round.zip"), env=vec, device="cpu")
+        result = None
         for round_index in range(rounds_done + 1, bc["dagger_rounds"] + 1):
-            if round_index == 0:
-                n, driver, desc, phase = bc["demo_episodes"], None, "demonstrations", "bc"
-            else:
-                n, driver = bc["dagger_episodes"], model
-                desc = phase = f"dagger{round_index}"
-            seeds = [episode_seed(seed + 1 + round_index, i) for i in range(n)]
-            bar = progress_bar(len(seeds), desc=desc, disable=not progress)
-            more, steps = collect(expert, driver, conditions, seeds, noise, rng, gamma, bar)
-            bar.close()
-            data.extend(more)
-            state["env_steps"] += steps
+            phase = "bc" if round_index == 0 else f"dagger{round_index}"
+            if round_index > collected:
+                if round_index == 0:
+                    n, driver, desc = bc["demo_episodes"], None, "demonstrations"
+                else:
+                    n, driver, desc = bc["dagger_episodes"], model, phase
+                seeds = [episode_seed(seed + 1 + round_index, i) for i in range(n)]
+                bar = progress_bar(len(seeds), desc=desc, disable=not progress)
+                more, steps = collect(expert, driver, conditions, seeds, noise, rng, gamma, bar)
+                bar.close()
+                data.extend(more)
+                state["env_steps"] += steps
+                if keep:
+                    data.save(data_path)
+                    data = Dataset.load(data_path)
+                    state["collected_round"] = round_index
+                    state.save()
             epochs = int(bc["epochs"] if round_index == 0
                          else bc.get("dagger_epochs", bc["epochs"]))
             stats = behaviour_clone(model, data, epochs, bc["batch_size"],
@@ -451,11 +463,11 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
             print(f"{phase}: {stats}", flush=True)
             result = evaluate_now(model, phase)
             state["bc_rounds_done"] = round_index
-            if len(scenarios) > 1:  # the family run is long: keep what a stop would lose
-                data.save(data_path)
-                data = Dataset.load(data_path)
+            if keep:
                 model.save(str(work / "bc_round.zip"))
             state.save()
+        if result is None:  # resumed after the last round's fit
+            result = evaluate_now(model, "resumed")
         with torch.no_grad():
             model.policy.log_std.fill_(cfg["ppo"]["log_std_init"])
         model.save(str(bc_path))
