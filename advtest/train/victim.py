@@ -429,7 +429,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         noise = np.asarray(bc["action_noise"], dtype=np.float32)
         data = Dataset()
         rounds_done = int(state.get("bc_rounds_done", -1))
-        collected = int(state.get("collected_round", -1))
+        collected = max(int(state.get("collected_round", -1)), rounds_done)  # fitted: collected
         data_path = work / "data.npz"
         keep = len(scenarios) > 1  # the family run is long: keep what a stop would lose
         if collected >= 0 and data_path.exists():
