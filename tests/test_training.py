@@ -40,7 +40,9 @@ def test_shipped_victim_is_verified_and_parks() -> None:
 
     entry = read_manifest()["victim.zip"]
     assert entry["sha256"] == sha256_of(shipped_policy_path("victim"))
-    assert entry["eval_nominal_1000"]["success_rate"] >= 0.95
+    nominal = (entry["eval_by_scenario"]["nominal"] if "eval_by_scenario" in entry
+               else entry["eval_nominal_1000"])
+    assert nominal["success_rate"] >= 0.95
     victim = load_policy("victim", victim_observation_space(), action_space()).predictor
     result = evaluate_victim(victim, "nominal", 48, seed=2024)
     assert result.success_rate >= 0.9, result
