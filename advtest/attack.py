@@ -217,28 +217,6 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
         return Attack(zip_path, key, False, meta)
 
 
-def attack_command(scenario: str, victim: str, reward: str, *, config: Path | None,
-                   steps: int | None, seed: int, cache: Path | None, progress: bool,
-                   seeds: int = 1, backend: str = "local", address: str | None = None,
-                   workers: int = 1) -> int:
-    """``advtest attack``: print the cached adversary's path and its evaluation."""
-    if seeds > 1 or backend != "local":
-        campaign = attack_campaign(scenario, victim, reward, seeds=seeds, config=config,
-                                   steps=steps, cache=cache, backend=backend, address=address,
-                                   workers=workers)
-        i = campaign.attacks.index(campaign.best)
-        print(f"{campaign.best.path} (strongest of {seeds}: victim success "
-              f"{campaign.held_out_success[i]:.1%} on held-out episodes)")
-        return 0
-    result = attack(scenario, victim, reward, config=config, steps=steps, seed=seed,
-                    cache=cache, progress=progress)
-    evaluation = result.meta.get("eval_500", {})
-    success = evaluation.get("victim_success")
-    figure = f", victim success {success:.1%} in its evaluation" if success is not None else ""
-    print(f"{result.path} ({'cached' if result.cached else 'trained'}{figure})")
-    return 0
-
-
 @dataclass
 class Campaign:
     """Several adversaries trained against one victim, and the strongest on held-out seeds."""

@@ -1,18 +1,28 @@
 """The ``advtest`` command line.
 
-Exit codes: 0 success; 1 invalid input (a one-line located message, no traceback); 2 usage
-errors (argparse). Heavy modules (torch, SB3) are imported inside the commands that need them,
-so ``advtest validate`` stays fast.
+Argument parsing and dispatch only: every command's body is in ``advtest.commands`` (falsify's
+in ``advtest.falsify``). Exit codes: 0 success; 1 invalid input (a one-line located message, no
+traceback); 2 usage errors (argparse).
+
+Imports of advtest's modules are inside the functions here, on purpose: a command's module is
+imported only when that command runs, so that ``advtest --help`` and ``advtest validate`` load
+none of torch, SB3, gymnasium, scipy or matplotlib (``tests/test_layers.py`` checks it), and the
+error types below are imported only when an error is reported (``harness.runner`` pulls in
+gymnasium, ``agents.policies`` numpy).
 """
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import os
+import signal
 import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
+
+from advtest import __version__
 
 
 def _positive(text: str) -> int:
@@ -27,12 +37,6 @@ def _non_negative(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
     return value
-
-
-def _workers_default() -> int:
-    from advtest.harness.runner import default_workers
-
-    return default_workers()
 
 
 def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> None:
@@ -66,8 +70,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="advtest",
         description="Scenario-based adversarial safety testing of automated-parking policies.")
-    from advtest import __version__
-
     parser.add_argument("--version", action="version", version=f"advtest {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -203,8 +205,6 @@ _HANDLER_PID: list[int] = []  # the process that installed the handler
 
 
 def _on_sigterm(signum: int, frame: object) -> None:
-    import os
-
     if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
         # A forked worker, before its own handler is set (a signal pending at the fork is
         # inherited): the run is going down, so go quietly.
@@ -230,9 +230,6 @@ def _quiet_unraisable(hook: object) -> object:
 
 
 def _redeliver_sigterm() -> None:
-    import _thread
-    import signal
-
     while not _SIGTERM_HANDLED.wait(1.0):
         _thread.interrupt_main(signal.SIGTERM)
 
@@ -240,13 +237,9 @@ def _redeliver_sigterm() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``advtest`` console script."""
     args = build_parser().parse_args(argv)
-    import signal
-
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
         # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
-        import os
-
         _SIGTERM_HANDLED.clear()
         _SIGTERM_SEEN.clear()
         _HANDLER_PID[:] = [os.getpid()]
@@ -291,159 +284,55 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    """Run the command's body in ``advtest.commands`` (each imported only when it runs)."""
     if getattr(args, "trust_policy", False):
         from advtest.agents.policies import TRUST_ENV
 
         os.environ[TRUST_ENV] = "1"  # read by every loader, worker processes included
-    if args.command == "spec":
-        from advtest.spec_contract import spec_command
-
-        return spec_command(args.role, as_json=args.json)
-    if args.command == "export":
-        from advtest.agents.onnx_policy import export_command
-
-        return export_command(args.onnx, args.out)
     if args.command == "validate":
-        from advtest.scenario.commands import validate_command
+        from advtest.commands import validate
 
-        return validate_command(list(args.paths))
+        return validate.from_args(args)
     if args.command == "show":
-        from advtest.paths import resolve_scenario
-        from advtest.report.figures import show_figure
-        from advtest.scenario.loader import load_scenario
-        from advtest.scenario.sampling import sample_layout
+        from advtest.commands import show
 
-        if args.out.suffix.lower() not in (".svg", ".png"):
-            print(f"advtest: --out must end in .svg or .png, got {args.out}", file=sys.stderr)
-            return 1
-        layout = sample_layout(load_scenario(resolve_scenario(args.scenario)), args.seed)
-        show_figure(layout, args.out)
-        print(f"wrote {args.out}")
-        return 0
-    if args.command == "run":
-        from advtest.attack import attack, parse_trained
-        from advtest.commands.study import run_command
-        from advtest.harness.runner import out_lock
+        return show.from_args(args)
+    if args.command in ("run", "study", "publish"):
+        from advtest.commands import study
 
-        adversary = args.adversary
-        reward = parse_trained(adversary)
-        if reward is not None:
-            # An adversary trained against this victim in this scenario (cached).
-            adversary = str(attack(args.scenario, args.victim, reward,
-                                   progress=not args.no_progress).path)
-        with out_lock(args.out):  # reports included: a second run into --out fails at once
-            results = run_command(
-                args.scenario, victim=args.victim, adversary=adversary,
-                episodes=args.episodes, seed=args.seed,
-                workers=args.workers or _workers_default(), backend=args.backend, out=args.out,
-                resume=args.resume, address=args.address, episode=args.episode,
-                progress=not args.no_progress)
-        if args.episode is None:
-            _print_summary(results, args.out)
-        return 0
-    if args.command == "study":
-        from advtest.commands.study import study_command
-        from advtest.harness.runner import out_lock
-
-        if args.notes is not None:
-            from advtest.fileio import check_regular
-
-            check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
-        with out_lock(args.out):
-            study_results = study_command(
-                victim=args.victim, episodes=args.episodes, seed=args.seed,
-                workers=args.workers or _workers_default(), backend=args.backend,
-                out=args.out, resume=args.resume, address=args.address,
-                progress=not args.no_progress, notes=args.notes)
-        if study_results is None:
-            return 1
-        _print_summary(study_results, args.out)
-        return 0
-    if args.command == "publish":
-        from advtest.commands.study import PUBLISHED_STUDY, publish_command
-        from advtest.provenance import REPO_ROOT
-
-        published = publish_command(
-            episodes=args.episodes, seed=args.seed, workers=args.workers or _workers_default(),
-            backend=args.backend, address=args.address, progress=not args.no_progress,
-            resume=args.resume)
-        if published is None:
-            return 1
-        _print_summary(published, REPO_ROOT / PUBLISHED_STUDY)
-        return 0
+        return {"run": study.run_from_args, "study": study.study_from_args,
+                "publish": study.publish_from_args}[args.command](args)
     if args.command == "report":
-        from advtest.harness.study import command_line
-        from advtest.report.build import rebuild_reports
+        from advtest.commands import report
 
-        out = args.out or args.dirs[0]
-        path = rebuild_reports(list(args.dirs), out, args.baseline, command=command_line(),
-                               compare_runs=args.compare)
-        print(f"wrote {path} and {path.with_suffix('.md')}")
-        return 0
-    if args.command == "train":
-        # Default configs come from the package (advtest.paths): ./configs/ in a checkout, the
-        # wheel's shipped copies elsewhere.
-        from advtest.paths import resolve_config
+        return report.from_args(args)
+    if args.command in ("train", "harden"):
+        from advtest.commands import train
 
-        if args.role == "victim":
-            if args.against:
-                from advtest.train.commands import harden_victim_command
-
-                return harden_victim_command(
-                    args.init, args.against, args.out,
-                    config=resolve_config(args.config or "configs/hardening.yaml"),
-                    progress=not args.no_progress)
-            from advtest.train.commands import train_victim_command
-
-            return train_victim_command(resolve_config(args.config or "configs/victim.yaml"),
-                                        args.out, init=args.init,
-                                        progress=not args.no_progress)
-        from advtest.train.commands import train_adversary_command
-
-        config = resolve_config(
-            args.config or f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
-        return train_adversary_command(args.reward, config, args.out, init=args.init,
-                                       victim=args.victim, scenario=args.scenario,
-                                       progress=not args.no_progress)
+        return train.train_from_args(args) if args.command == "train" else (
+            train.harden_from_args(args))
     if args.command == "attack":
-        from advtest.attack import attack_command
+        from advtest.commands import attack
 
-        return attack_command(args.scenario, args.victim, args.reward, config=args.config,
-                              steps=args.steps, seed=args.seed, cache=args.cache,
-                              progress=not args.no_progress, seeds=args.seeds,
-                              backend=args.backend, address=args.address,
-                              workers=args.workers)
+        return attack.from_args(args)
     if args.command == "falsify":
         from advtest.falsify import falsify_command
 
         return falsify_command(args.scenario, adversary=args.adversary, victim=args.victim,
                                max_examples=args.max_examples, seed=args.seed, out=args.out)
-    if args.command == "harden":
-        from advtest.paths import resolve_config
-        from advtest.train.hardening import harden_rounds_command
+    if args.command == "spec":
+        from advtest.commands import spec
 
-        return harden_rounds_command(args.rounds, args.victim, args.out,
-                                     config=resolve_config(args.config),
-                                     progress=not args.no_progress)
+        return spec.from_args(args)
+    if args.command == "export":
+        from advtest.commands import export
+
+        return export.from_args(args)
     if args.command == "bench":
-        from advtest.bench import main as bench_main
+        from advtest.commands import bench
 
-        return bench_main(["--quick"] if args.quick else [])
+        return bench.from_args(args)
     raise AssertionError(args.command)
-
-
-def _print_summary(results: dict, out: Path) -> None:
-    for name, condition in results["conditions"].items():
-        m = condition["metrics"]
-        lo, hi = m["success_rate_ci95"]
-        # Keys of advtest.metric_registry (docs/metrics.md); CR_V is the paper's adversary-victim
-        # contact rate, "victim collisions" every collision of the victim (walls included).
-        print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
-              f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
-              f"CR_V {m['adversary_victim_contact_rate']:.1%}  "
-              f"victim collisions {m['victim_collision_rate']:.1%}  "
-              f"T_block {m['block_time_steps']:.2f}  ({condition['episodes']} episodes)")
-    print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
 
 
 if __name__ == "__main__":

@@ -334,14 +334,9 @@ def markdown() -> str:
     return "\n".join(out)
 
 
-def spec_command(role: str, *, as_json: bool = False) -> int:
-    """``advtest spec ROLE [--json]``: print the contract."""
-    if role not in ROLES:
-        print(f"advtest: unknown role {role!r}; known: {', '.join(ROLES)}", file=sys.stderr)
-        return 1
-    text = json.dumps(contract(role), indent=2) + "\n" if as_json else _text(role)  # type: ignore[arg-type]
-    sys.stdout.write(text)
-    return 0
+def render(role: Role, *, as_json: bool = False) -> str:
+    """The contract of ``role`` as printed by ``advtest spec`` (text, or JSON)."""
+    return json.dumps(contract(role), indent=2) + "\n" if as_json else _text(role)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -351,10 +346,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--markdown", action="store_true", help="the docs page, both roles")
     args = parser.parse_args(argv)
-    if args.markdown:
-        sys.stdout.write(markdown())
-        return 0
-    return spec_command(args.role, as_json=args.json)
+    sys.stdout.write(markdown() if args.markdown else render(args.role, as_json=args.json))
+    return 0
 
 
 if __name__ == "__main__":

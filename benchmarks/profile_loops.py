@@ -52,9 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     import gymnasium as gym
+    import suite as bench  # benchmarks/suite.py: this folder is on sys.path (run as a script)
     import torch
 
-    from advtest import bench
     from advtest.envs import ADVERSARIAL_ID, PARKING_ID
     from advtest.envs.adversarial import adversary_observation_space
     from advtest.envs.parking import action_space, victim_observation_space

@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("advtest.report",),
     ("advtest.train",),
     # Top floor: command bodies and entry points.
-    ("advtest.strategies", "advtest.falsify", "advtest.bench", "advtest.commands",
+    ("advtest.strategies", "advtest.falsify", "advtest.commands",
      "advtest.attack", "advtest.pytest_plugin", "advtest.cli"),
 )
 

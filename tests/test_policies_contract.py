@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from advtest import spec_contract
+from advtest.commands.spec import spec_command
 from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.parking import action_space, victim_observation_space
 
@@ -100,7 +101,7 @@ def test_spec_rejects_an_unknown_role(capsys: pytest.CaptureFixture) -> None:
     with pytest.raises(SystemExit) as info:
         main(["spec", "pedestrian"])
     assert info.value.code == 2
-    assert spec_contract.spec_command("pedestrian") == 1
+    assert spec_command("pedestrian") == 1
 
 
 def test_the_documented_action_map_is_the_envs():

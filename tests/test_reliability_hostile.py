@@ -20,8 +20,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_reliability import _short_scenario
 
+from advtest.commands.validate import validate_command
 from advtest.harness.records import EpisodeRecord, RecordError, parse_record_line
-from advtest.scenario.commands import validate_command
 from advtest.scenario.errors import MAX_SHOWN_PROBLEMS
 from advtest.textsafe import code_span
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from advtest.commands.validate import validate_command
 from advtest.scenario import (
     ScenarioError,
     dump_scenario,
@@ -18,7 +19,6 @@ from advtest.scenario import (
     load_scenario,
     load_scenario_text,
 )
-from advtest.scenario.commands import validate_command
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -241,7 +241,7 @@ def test_validate_command(tmp_path, capsys):
 def test_validate_does_not_import_heavy_packages():
     code = (
         "import sys\n"
-        "from advtest.scenario.commands import validate_command\n"
+        "from advtest.commands.validate import validate_command\n"
         f"rc = validate_command([{str(ROOT / 'scenarios')!r}])\n"
         "heavy = sorted(m for m in sys.modules\n"
         "               if m.split('.')[0] in ('torch', 'gymnasium', 'stable_baselines3'))\n"

@@ -48,7 +48,7 @@ def test_shipped_victim_is_verified_and_parks() -> None:
 
 
 def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
-    from advtest.train import commands
+    from advtest.commands import train as commands
 
     monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
     config = _write(tmp_path / "victim.yaml", TINY_VICTIM)
@@ -67,8 +67,8 @@ def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
 
 
 def test_adversary_training_smoke(tmp_path: Path, monkeypatch) -> None:
+    from advtest.commands import train as commands
     from advtest.envs.adversarial import adversary_observation_space
-    from advtest.train import commands
 
     monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
     config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
@@ -118,7 +118,7 @@ TINY_HARDENING = {
 
 @pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
 def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
-    from advtest.train import commands
+    from advtest.commands import train as commands
 
     monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
     config = _write(tmp_path / "hardening.yaml", TINY_HARDENING)
@@ -166,7 +166,7 @@ def test_shipped_hardened_victim_meets_its_bars() -> None:
 def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatch) -> None:
     import json
 
-    from advtest.train.hardening import harden_rounds_command
+    from advtest.commands.train import harden_rounds_command
 
     adversary_config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
     # demo_episodes 0: the student drives from the first DAgger round.
@@ -198,7 +198,7 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
 
 @pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
 def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
-    from advtest.train import commands
+    from advtest.commands import train as commands
 
     monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
     ppo = {**TINY_VICTIM["ppo"], "total_timesteps": 256, "learning_rate": 1e-4,

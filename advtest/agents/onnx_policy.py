@@ -252,12 +252,3 @@ def export_onnx(spec: str, out: Path, *, trust: bool | None = None) -> Path:
     tmp.write_bytes(proto.SerializeToString())
     tmp.replace(out)
     return out
-
-
-def export_command(spec: str, out: Path, *, trust: bool | None = None) -> int:
-    """``advtest export --onnx ZIP --out FILE.onnx``."""
-    if out.suffix != ".onnx":
-        raise PolicyError(f"--out must end in .onnx, got {out}")
-    export_onnx(spec, out, trust=trust)
-    print(f"wrote {out}")
-    return 0

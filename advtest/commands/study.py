@@ -8,11 +8,14 @@ uncommitted changes, includes ``docs/study_notes.md`` and records the clean comm
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 from typing import Any
 
-from advtest.harness.runner import RunSpec, execute, write_results
+from advtest.attack import attack, parse_trained
+from advtest.fileio import check_regular
+from advtest.harness.runner import RunSpec, default_workers, execute, out_lock, write_results
 from advtest.harness.study import (
     ABLATION_CONDITIONS,
     HARDENED_CONDITIONS,
@@ -193,3 +196,65 @@ def publish_command(*, episodes: int, seed: int, workers: int, backend: str,
                          backend=backend, out=root / PUBLISHED_STUDY, resume=resume,
                          address=address, progress=progress, notes=notes, publish=True,
                          extra_provenance={"git_commit": commit})
+
+
+def print_summary(results: dict, out: Path) -> None:
+    """One line per condition (the headline metrics), then the files written."""
+    for name, condition in results["conditions"].items():
+        m = condition["metrics"]
+        lo, hi = m["success_rate_ci95"]
+        # Keys of advtest.metric_registry (docs/metrics.md); CR_V is the paper's adversary-victim
+        # contact rate, "victim collisions" every collision of the victim (walls included).
+        print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
+              f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
+              f"CR_V {m['adversary_victim_contact_rate']:.1%}  "
+              f"victim collisions {m['victim_collision_rate']:.1%}  "
+              f"T_block {m['block_time_steps']:.2f}  ({condition['episodes']} episodes)")
+    print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """``advtest run SCENARIO ...``: ``trained:<reward>`` resolved, ``--out`` locked."""
+    adversary = args.adversary
+    reward = parse_trained(adversary)
+    if reward is not None:
+        # An adversary trained against this victim in this scenario (cached).
+        adversary = str(attack(args.scenario, args.victim, reward,
+                               progress=not args.no_progress).path)
+    with out_lock(args.out):  # reports included: a second run into --out fails at once
+        results = run_command(
+            args.scenario, victim=args.victim, adversary=adversary, episodes=args.episodes,
+            seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
+            out=args.out, resume=args.resume, address=args.address, episode=args.episode,
+            progress=not args.no_progress)
+    if args.episode is None:
+        print_summary(results, args.out)
+    return 0
+
+
+def study_from_args(args: argparse.Namespace) -> int:
+    """``advtest study ...``: 1 when the victim policy is missing."""
+    if args.notes is not None:
+        check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
+    with out_lock(args.out):
+        results = study_command(
+            victim=args.victim, episodes=args.episodes, seed=args.seed,
+            workers=args.workers or default_workers(), backend=args.backend, out=args.out,
+            resume=args.resume, address=args.address, progress=not args.no_progress,
+            notes=args.notes)
+    if results is None:
+        return 1
+    print_summary(results, args.out)
+    return 0
+
+
+def publish_from_args(args: argparse.Namespace) -> int:
+    """``advtest publish ...``: 1 when the victim policy is missing."""
+    results = publish_command(
+        episodes=args.episodes, seed=args.seed, workers=args.workers or default_workers(),
+        backend=args.backend, address=args.address, progress=not args.no_progress,
+        resume=args.resume)
+    if results is None:
+        return 1
+    print_summary(results, REPO_ROOT / PUBLISHED_STUDY)
+    return 0

@@ -354,9 +354,13 @@ def _teacher_success(cfg: dict[str, Any], adversary: Any, episodes: int, seed: i
     return data.outcomes.count("success") / episodes
 
 
-def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: bool = True,
-                          config: Path = ROUNDS_CONFIG) -> int:
-    """``advtest harden``: rounds of fresh adversary, then victim fine-tuning; a report."""
+def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True,
+                  config: Path = ROUNDS_CONFIG) -> Path:
+    """Rounds of fresh adversary, then victim fine-tuning (resumable); return the report's path.
+
+    Raises:
+        ValueError: ``out`` holds rounds of another run (another config or starting victim).
+    """
     from advtest.train.adversary import evaluate_pair, train_adversary
     from advtest.train.victim import evaluate_victim
 
@@ -428,8 +432,7 @@ def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: boo
         rows_path.write_text(json.dumps(rows, indent=1))
         current = hardened
     _write_hardening_report(out, rows)
-    print(f"wrote {out / 'report.md'}")
-    return 0
+    return out / "report.md"
 
 
 def _budget(row: dict[str, Any], who: str) -> str:

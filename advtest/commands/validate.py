@@ -1,11 +1,12 @@
-"""Command bodies for scenario files (``advtest validate``); light imports only.
+"""``advtest validate``: check scenario files; light imports only.
 
-This module must stay importable without torch, gymnasium or stable-baselines3 so that
-validating scenarios in CI is fast.
+This module must stay importable without torch, gymnasium, stable-baselines3, scipy or
+matplotlib so that validating scenarios in CI is fast (``tests/test_layers.py`` checks it).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -57,3 +58,8 @@ def validate_command(
         print("validate: give at least one scenario file or folder", file=err)
         return 1
     return status
+
+
+def from_args(args: argparse.Namespace) -> int:
+    """``advtest validate PATH...``."""
+    return validate_command(list(args.paths))

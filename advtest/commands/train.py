@@ -1,17 +1,35 @@
-"""CLI entry points of ``advtest train`` (kept thin: the work is in victim.py / adversary.py)."""
+"""``advtest train victim|adversary`` and ``advtest harden``: train, save, record, publish.
+
+Kept thin: the work is in ``advtest.train`` (victim.py, adversary.py, hardening.py); these
+commands resolve the default configs, refuse to overwrite tracked files, write the manifest
+entry and publish the training curves. Default configs come from the package
+(``advtest.paths``): ./configs/ in a checkout, the wheel's shipped copies elsewhere.
+"""
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
-from advtest.envs import PARKING_ID
+from advtest.envs import ADVERSARIAL_ID, PARKING_ID
+from advtest.paths import resolve_config
+from advtest.train.adversary import train_adversary
+from advtest.train.curves import (
+    DEFAULT_OUT,
+    copy_curve_csv,
+    publish_adversary_curve,
+    publish_hardening_curve,
+    publish_victim_curve,
+    published_csv,
+)
+from advtest.train.hardening import DEFAULT_CONFIG, ROUNDS_CONFIG, harden_rounds, harden_victim
+from advtest.train.manifest import require_clean_for, write_manifest_entry
+from advtest.train.victim import train_victim
 
 
 def _point_curve_at_published(summary: dict[str, Any], out: Path) -> Path:
     """Rewrite ``summary["curve"]`` (the run's work CSV) to the published one; return the former."""
-    from advtest.train.curves import published_csv
-
     work_curve = Path(summary["curve"])
     summary["curve"] = str(published_csv(out.stem))
     return work_curve
@@ -20,10 +38,6 @@ def _point_curve_at_published(summary: dict[str, Any], out: Path) -> Path:
 def train_victim_command(config: Path, out: Path, init: Path | None = None,
                          progress: bool = True) -> int:
     """Train (or resume) the victim, save it to ``out`` and write its manifest entry."""
-    from advtest.train.curves import DEFAULT_OUT
-    from advtest.train.manifest import require_clean_for, write_manifest_entry
-    from advtest.train.victim import train_victim
-
     require_clean_for(out, f"training {out}")
     summary = train_victim(config, out, init=init, progress=progress)
     work_curve = _point_curve_at_published(summary, out)
@@ -37,8 +51,6 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
         "command": command,
         **summary,
     })
-    from advtest.train.curves import publish_victim_curve
-
     publish_victim_curve(work_curve, DEFAULT_OUT, name=out.stem)
     evals = summary.get("eval_by_scenario") or {"nominal": summary["eval_nominal_1000"]}
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...); success over fixed-seed episodes:")
@@ -50,11 +62,6 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
 def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path | None,
                             victim: str, scenario: str, progress: bool = True) -> int:
     """Train (or resume) an adversary, save it to ``out`` and write its manifest entry."""
-    from advtest.envs import ADVERSARIAL_ID
-    from advtest.train.adversary import train_adversary
-    from advtest.train.curves import DEFAULT_OUT
-    from advtest.train.manifest import require_clean_for, write_manifest_entry
-
     require_clean_for(out, f"training {out}")
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
@@ -66,21 +73,15 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     entry = write_manifest_entry(out, {
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
         "command": command, "victim": victim, "scenario": scenario, **summary})
-    from advtest.train.curves import publish_adversary_curve
-
     publish_adversary_curve(work_curve, DEFAULT_OUT, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 
 
 def harden_victim_command(init: Path | None, against: str, out: Path, *,
-                          config: Path = Path("configs/hardening.yaml"),
+                          config: Path = DEFAULT_CONFIG,
                           progress: bool = True) -> int:
     """Fine-tune a victim against a mix of adversaries and the nominal scenario."""
-    from advtest.train.curves import DEFAULT_OUT
-    from advtest.train.hardening import harden_victim
-    from advtest.train.manifest import require_clean_for, write_manifest_entry
-
     require_clean_for(out, f"training {out}")
     init = init or Path("policies/victim.zip")
     summary = harden_victim(init, [k.strip() for k in against.split(",") if k.strip()], out,
@@ -91,11 +92,41 @@ def harden_victim_command(init: Path | None, against: str, out: Path, *,
         "command": f"advtest train victim --init {init} --against {against} --config {config} "
                    f"--out {out}",
         **summary})
-    from advtest.train.curves import copy_curve_csv, publish_hardening_curve
-
     if summary.get("method") == "dagger":
         publish_hardening_curve(work_curve, DEFAULT_OUT, name=out.stem)
     else:  # the PPO run's curve has no figure of its own
         copy_curve_csv(work_curve, DEFAULT_OUT, out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
+
+
+def harden_rounds_command(rounds: int, victim: Path, out: Path, *, progress: bool = True,
+                          config: Path = ROUNDS_CONFIG) -> int:
+    """``advtest harden``: rounds of fresh adversary, then victim fine-tuning; a report."""
+    report = harden_rounds(rounds, victim, out, progress=progress, config=config)
+    print(f"wrote {report}")
+    return 0
+
+
+def train_from_args(args: argparse.Namespace) -> int:
+    """``advtest train victim [--against KINDS] ...`` and ``advtest train adversary ...``."""
+    if args.role == "victim":
+        if args.against:
+            return harden_victim_command(
+                args.init, args.against, args.out,
+                config=resolve_config(args.config or "configs/hardening.yaml"),
+                progress=not args.no_progress)
+        return train_victim_command(resolve_config(args.config or "configs/victim.yaml"),
+                                    args.out, init=args.init, progress=not args.no_progress)
+    config = resolve_config(
+        args.config or f"configs/adversary_{args.reward.replace('-', '_')}.yaml")
+    return train_adversary_command(args.reward, config, args.out, init=args.init,
+                                   victim=args.victim, scenario=args.scenario,
+                                   progress=not args.no_progress)
+
+
+def harden_from_args(args: argparse.Namespace) -> int:
+    """``advtest harden [--rounds N] ...``."""
+    return harden_rounds_command(args.rounds, args.victim, args.out,
+                                 config=resolve_config(args.config),
+                                 progress=not args.no_progress)

@@ -16,25 +16,48 @@ Timings on a shared machine are noisy, so the candidates of a ratio are measured
 and interleaved: every round runs each candidate for a short chunk (order reversed on alternate
 rounds), a rate is taken per chunk, and the reported rate and ratio are medians over rounds.
 
-Run ``python benchmarks/run.py [--quick] [--json out.json]``; see ``benchmarks/README.md``.
+Run ``python benchmarks/run.py [--quick] [--json out.json]`` or ``advtest bench [--quick]`` from a
+checkout; see ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import json
 import os
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+import torch
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import SubprocVecEnv
+
+from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
+from advtest.agents.scripted import ScriptedParker
+from advtest.envs import ADVERSARIAL_ID, PARKING_ID
+from advtest.envs.batched import BatchedAdversarialVecEnv
+from advtest.envs.parking import ParkingEnv
+from advtest.envs.scenarios import layout_factory
+from advtest.harness.lockstep import play_lockstep
+from advtest.harness.runner import RunSpec, execute
+from advtest.paths import config_path
+from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
+from advtest.train.common import dummy_env, ppo_hyperparameters
 
 #: Ratio targets of the figures that have one.
 TARGETS = {"parking": 50.0, "adversarial": 20.0}
@@ -153,8 +176,6 @@ class LockstepRunner(Runner):
 
     def run(self, chunk_s: float) -> tuple[int, float]:
         """Play for about ``chunk_s`` seconds."""
-        from advtest.harness.lockstep import play_lockstep
-
         n = len(self.layouts)
         jobs = ((k, self.layouts[k % n]) for k in itertools.count(self._offset))
         clock = time.perf_counter
@@ -211,10 +232,6 @@ def _figure(name: str, rates: Rates, unit: str = "steps/s", ratio_to: Rates | No
 # -- policies ----------------------------------------------------------------------------------
 def stand_in_ppo(observation_space: Any, action_space: Any, seed: int = 0) -> Any:
     """An SB3 PPO MlpPolicy, net_arch [256, 256], random init: the shipped policies' shape."""
-    from stable_baselines3 import PPO
-
-    from advtest.train.common import dummy_env
-
     return PPO("MlpPolicy", dummy_env(observation_space, action_space), seed=seed, device="cpu",
                policy_kwargs={"net_arch": dict(pi=[256, 256], vf=[256, 256]),
                               "log_std_init": -1.0})
@@ -223,8 +240,6 @@ def stand_in_ppo(observation_space: Any, action_space: Any, seed: int = 0) -> An
 def policy_or_stand_in(kinds: Sequence[str], observation_space: Any, action_space: Any,
                        seed: int = 0) -> tuple[Any, str]:
     """The first shipped policy of ``kinds`` that loads, else a random-init PPO; and a label."""
-    from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
-
     problems = []
     for kind in kinds:
         if not shipped_policy_path(kind).exists():
@@ -243,7 +258,6 @@ def policy_or_stand_in(kinds: Sequence[str], observation_space: Any, action_spac
 # -- figures -----------------------------------------------------------------------------------
 def _highway_env() -> tuple[Any | None, str]:
     try:
-        import gymnasium as gym
         import highway_env  # noqa: F401 - registers parking-v0
     except ImportError as exc:
         return None, f"highway-env missing ({exc}); pip install highway-env"
@@ -251,8 +265,6 @@ def _highway_env() -> tuple[Any | None, str]:
 
 
 def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version(dist)
     except PackageNotFoundError:
@@ -261,11 +273,6 @@ def _version(dist: str) -> str:
 
 def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
     """Figures (a), (b), (c): the three envs interleaved in one loop."""
-    import gymnasium as gym
-
-    from advtest.envs import ADVERSARIAL_ID, PARKING_ID
-    from advtest.envs.parking import action_space, victim_observation_space
-
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space())
     runners: dict[str, Runner] = {
@@ -296,10 +303,6 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
 
 def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Figure]:
     """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved."""
-    from advtest.envs.adversarial import adversary_observation_space
-    from advtest.envs.parking import action_space, victim_observation_space
-    from advtest.envs.scenarios import layout_factory
-
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space(), seed=0)
     adversary, adversary_label = policy_or_stand_in(
@@ -320,15 +323,7 @@ def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Fig
     ]
 
 
-def _make_parking_env() -> Any:
-    from advtest.envs.parking import ParkingEnv
-
-    return ParkingEnv(VICTIM_SCENARIO)
-
-
 def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
-    import yaml
-
     path = Path(__file__).resolve().parent.parent / "configs" / "victim.yaml"
     defaults = {"learning_rate": 5e-5, "n_steps": 1024, "batch_size": 512, "n_epochs": 5,
                 "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.1, "ent_coef": 0.0,
@@ -342,11 +337,6 @@ def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
 
 def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
     """Figure (e): SB3 PPO learning on Parking-v0 with ``n_envs`` SubprocVecEnv workers."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv
-
     ppo, arch = _victim_ppo_config()
     log_std = ppo.pop("log_std_init")
 
@@ -365,7 +355,10 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
         def _on_step(self) -> bool:
             return True
 
-    vec = make_vec_env(_make_parking_env, n_envs=n_envs, seed=0, vec_env_cls=SubprocVecEnv)
+    # A partial of an advtest class: the SubprocVecEnv workers unpickle it by reference to
+    # advtest, not to this file (which they could not import by name).
+    vec = make_vec_env(functools.partial(ParkingEnv, VICTIM_SCENARIO), n_envs=n_envs, seed=0,
+                       vec_env_cls=SubprocVecEnv)
     try:
         model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
                     policy_kwargs={"net_arch": dict(pi=arch, vf=arch), "log_std_init": log_std},
@@ -391,16 +384,6 @@ def bench_attack(total_steps: int) -> Figure:
     The batched env (one process, 32 matches, one victim forward pass per step) with the
     shipped zero-sum config's settings.
     """
-    import torch
-    import yaml
-    from stable_baselines3 import PPO
-
-    from advtest.agents.policies import load_policy
-    from advtest.envs.batched import BatchedAdversarialVecEnv
-    from advtest.paths import config_path
-    from advtest.spaces import action_space, victim_observation_space
-    from advtest.train.common import ppo_hyperparameters
-
     torch.set_num_threads(1)
     cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
     p = cfg["ppo"]
@@ -408,7 +391,6 @@ def bench_attack(total_steps: int) -> Figure:
         victim = load_policy("victim", victim_observation_space(), action_space()).predictor
         note = "victim: shipped victim"
     except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
-        from advtest.agents.scripted import ScriptedParker
 
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
     vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
@@ -429,8 +411,6 @@ def bench_attack(total_steps: int) -> Figure:
 
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
-    import torch
-
     try:
         load = os.getloadavg()
     except OSError:
@@ -451,10 +431,6 @@ def machine() -> dict[str, Any]:
 
 def _timed_run(adversary: str, episodes: int, workers: int, seed: int = 0) -> tuple[float, int]:
     """Wall seconds and simulated steps of one ``advtest run`` through the runner."""
-    import tempfile
-
-    from advtest.harness.runner import RunSpec, execute
-
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         outcome = execute(RunSpec(ADVERSARY_SCENARIO, "victim", adversary, episodes, seed),
@@ -469,12 +445,6 @@ def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
     Wall-clock figures (several processes): the ratio to highway-env is against its wall rate
     measured in the same invocation.
     """
-    import tempfile
-
-    from advtest.agents.policies import shipped_policy_path
-    from advtest.envs.adversarial import adversary_observation_space
-    from advtest.envs.parking import action_space
-
     if not shipped_policy_path("victim").exists():
         return [Figure("run_2w", None, "sim steps/s", note="skipped: no shipped victim")]
     keep = None
@@ -513,8 +483,6 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     Returns:
         ``{"quick", "machine", "wall_s", "figures": {name: Figure as dict}}``.
     """
-    import torch
-
     torch.set_num_threads(1)
     rounds, chunk_s = (3, 0.3) if quick else (6, 0.6)
     start = time.perf_counter()
