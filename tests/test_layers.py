@@ -37,11 +37,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 
 #: Upward imports known today, each fixed by the lead in the engine rooms (issue #18.1); remove
 #: an entry when its import is gone (the test fails on stale entries too).
-KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset({
-    # report.analysis judges expect: gates with the plugin's own Result.evaluate (one
-    # definition of a gate's verdict); the fix is to lower the gate logic into its own module.
-    ("advtest.report.analysis", "advtest.pytest_plugin"),
-})
+KNOWN_VIOLATIONS: frozenset[tuple[str, str]] = frozenset()
 
 
 def _module_name(path: Path, root: Path = ROOT) -> str:
@@ -146,3 +142,14 @@ def test_help_and_validate_import_no_torch(argv: list[str]) -> None:
     assert done.returncode == 0, done.stderr
     heavy = done.stdout.strip().splitlines()[-1]
     assert heavy == "HEAVY", heavy
+
+
+def test_the_pytest_plugin_loads_no_engine() -> None:
+    """Every pytest session of an environment with advtest installed loads the plugin."""
+    code = ("import sys, advtest.pytest_plugin\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', "
+            "'pydantic', 'gymnasium', 'torch', 'stable_baselines3', 'matplotlib'}))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]", done.stdout

@@ -7,6 +7,7 @@ trajectory, so that a report can be rebuilt and an episode redrawn from ``episod
 from __future__ import annotations
 
 import json
+import shlex
 from collections.abc import Iterable, Iterator
 from dataclasses import MISSING
 from pathlib import Path
@@ -65,24 +66,24 @@ class PoseDecimator:
         return kept
 
 
+def run_command_line(scenario: str, *, victim: str, adversary: str, seed: int,
+                     episodes: int | None = None, episode: int | None = None) -> str:
+    """The ``advtest run`` command line of a run (``episodes``), or of one of its episodes."""
+    words = ["advtest run", shlex.quote(scenario), "--victim", shlex.quote(victim),
+             "--adversary", shlex.quote(adversary)]
+    if episodes is not None:
+        words += ["--episodes", str(episodes)]
+    words += ["--seed", str(seed)]
+    if episode is not None:
+        words += ["--episode", str(episode)]
+    return " ".join(words)
+
+
 def replay_command(record: EpisodeRecord) -> str:
     """The exact ``advtest run`` command that replays this one episode."""
-    import shlex
-
-    return " ".join(
-        [
-            "advtest run",
-            shlex.quote(record.scenario_path),
-            "--victim",
-            shlex.quote(record.victim),
-            "--adversary",
-            shlex.quote(record.adversary),
-            "--seed",
-            str(record.run_seed),
-            "--episode",
-            str(record.episode),
-        ]
-    )
+    return run_command_line(record.scenario_path, victim=record.victim,
+                            adversary=record.adversary, seed=record.run_seed,
+                            episode=record.episode)
 
 
 def write_records(path: Path, records: Iterable[EpisodeRecord]) -> None:

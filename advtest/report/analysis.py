@@ -29,6 +29,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from advtest.harness.gates import Result
 from advtest.harness.records import EpisodeRecord, replay_command
 from advtest.metrics import two_proportion_test, wilson_interval
 
@@ -581,10 +582,6 @@ def evaluate_gates(scenario_path: str | None, adversary: str, records: Sequence[
     note = ""
     if records and spec.sha256 and records[0].scenario_sha256 not in ("", spec.sha256):
         note = "the scenario file changed since the run: gates are today's"
-    try:
-        from advtest.pytest_plugin import Result
-    except ImportError:
-        return [], "gates not evaluated: pytest is not installed"
     result = Result(spec=None, records=list(records), metrics={}, out=None)  # type: ignore
     gates = []
     for e in expectations:
