@@ -3,7 +3,6 @@
 A shipped adversary attacks the victim it was trained against; against any other victim, or in
 another scenario, it is a *transfer* attack, and a weak one. ``attack`` trains a fresh adversary
 against the given victim in the given scenario and keeps it in a content-addressed cache:
-
     key = sha256(victim sha256, scenario sha256, reward, training config, advtest version,
                  env version, seed)
 
@@ -31,11 +30,20 @@ import json
 import os
 import time
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from advtest import __version__
+from advtest.paths import config_path, resolve_scenario
+
+# Imported inside the functions: agents.policies (numpy), the scenario loader (pydantic),
+# advtest.spaces (gymnasium), torch, ray and the trainer, so that `advtest run --adversary
+# trained:...` with a cached adversary, and the pytest plugin, train nothing and load little;
+# `advtest.train.adversary.train_adversary` is also looked up at call time (tests replace it).
 
 #: The adversary spelling that asks for a victim-specific adversary.
 TRAINED_PREFIX = "trained:"
@@ -52,8 +60,6 @@ def default_cache() -> Path:
 
 def default_config(reward: str) -> Path:
     """The shipped training config of a reward kind."""
-    from advtest.paths import config_path
-
     return config_path(f"adversary_{reward.replace('-', '_')}.yaml")
 
 
@@ -86,8 +92,6 @@ def _victim_sha256(victim: str) -> str:
     from advtest.agents.policies import sha256_of, shipped_policy_path
 
     if victim == "scripted":  # code, not weights: keyed by the advtest version
-        from advtest import __version__
-
         return _sha256_bytes(f"builtin:scripted:{__version__}".encode())
     path = Path(victim)
     if not victim.endswith(".zip"):
@@ -115,7 +119,6 @@ def attack_config(reward: str, config: Path | None, steps: int | None) -> dict[s
 def attack_key(*, victim_sha256: str, scenario_sha256: str, reward: str, cfg: dict[str, Any],
                seed: int) -> str:
     """The cache key of an attack (hex sha256 of its canonical inputs)."""
-    from advtest import __version__
     from advtest.spaces import ENV_VERSION
 
     payload = json.dumps({"victim": victim_sha256, "scenario": scenario_sha256,
@@ -159,7 +162,6 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
         config = Path(os.environ["ADVTEST_ATTACK_CONFIG"])
     if steps is None and os.environ.get("ADVTEST_ATTACK_STEPS"):
         steps = int(os.environ["ADVTEST_ATTACK_STEPS"])
-    from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
 
     scenario_path = resolve_scenario(scenario)
@@ -201,7 +203,6 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
         t0 = time.monotonic()
         summary = train_adversary(reward, config_file, zip_path, init=init, victim=victim,
                                   scenario=str(scenario_path), progress=progress)
-        from advtest import __version__
         from advtest.agents.policies import sha256_of
         from advtest.spaces import ENV_VERSION
 
@@ -265,8 +266,6 @@ def attack_campaign(scenario: str, victim: str, reward: str, *, seeds: int,
         results = ray.get([task.remote(*a) for a in args])
     elif backend == "local":
         if workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
-
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 results = list(pool.map(_attack_task, *zip(*args, strict=True)))
         else:
@@ -279,7 +278,6 @@ def attack_campaign(scenario: str, victim: str, reward: str, *, seeds: int,
     from advtest.train.adversary import evaluate_pair
 
     frozen = load_policy(victim, victim_observation_space(), action_space()).predictor
-    from advtest.paths import resolve_scenario
 
     held_out = []
     for a in attacks:

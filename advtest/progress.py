@@ -17,6 +17,8 @@ import time
 from collections.abc import Callable
 from typing import Any, TextIO
 
+# tqdm only when a progress bar is shown.
+
 #: A plain line is written whenever this fraction of the total has been completed ...
 PLAIN_FRACTION = 0.10
 #: ... or this many seconds have passed since the last line.

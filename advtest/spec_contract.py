@@ -7,7 +7,6 @@ bounds match the env's observation spaces). Sizes, scales and bounds are read fr
 not retyped, so they cannot drift apart silently.
 
 Regenerate the page after editing this module::
-
     python -m advtest.spec_contract --markdown > docs/victim_contract.md
 """
 
@@ -19,6 +18,7 @@ import sys
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
+from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import (
     ADVERSARY_FRAME,
     N_FRAMES,
@@ -27,6 +27,8 @@ from advtest.envs.core import (
     RANGE_MAX_M,
     VICTIM_FRAME,
 )
+from advtest.envs.parking import victim_observation_space
+from advtest.scenario.spec import EpisodeSpec, VehicleSpec
 
 #: The env version this contract describes (advtest.envs.ENV_VERSION once the v1 envs land).
 CONTRACT_VERSION = 1
@@ -80,8 +82,6 @@ class ActionElement:
 
 
 def _vehicle_defaults() -> dict[str, float]:
-    from advtest.scenario.spec import EpisodeSpec, VehicleSpec
-
     v, e = VehicleSpec(), EpisodeSpec()
     return {"max_speed": v.max_speed, "max_reverse_speed": v.max_reverse_speed,
             "max_steer": v.max_steer, "max_steer_rate": v.max_steer_rate,
@@ -177,12 +177,8 @@ def _with_bounds(rows: list[tuple[str, str, str, str, str]], role: Role) -> list
 def observation_space(role: Role) -> Any:
     """The env's observation space of a role (a gymnasium Box)."""
     if role == "victim":
-        from advtest.envs.parking import victim_observation_space
-
         return victim_observation_space()
     if role == "adversary":
-        from advtest.envs.adversarial import adversary_observation_space
-
         return adversary_observation_space()
     raise ValueError(f"unknown role {role!r}; known: {', '.join(ROLES)}")
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import warnings
 from typing import Any
 
+from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
+from advtest.agents.scripted import ScriptedParker
 from advtest.envs.adversarial import AdversarialParkingEnv, RewardMode
 from advtest.envs.scenarios import ScenarioLike
 from advtest.spaces import action_space, victim_observation_space
@@ -18,9 +20,6 @@ from advtest.spaces import action_space, victim_observation_space
 
 def default_victim() -> Any:
     """The shipped victim if present and verified, else the scripted parker (with a warning)."""
-    from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
-    from advtest.agents.scripted import ScriptedParker
-
     if shipped_policy_path("victim").exists():
         try:
             return load_policy("victim", victim_observation_space(), action_space()).predictor
@@ -34,8 +33,6 @@ def resolve_victim(victim: Any) -> Any:
     if victim is None:
         return default_victim()
     if isinstance(victim, str):
-        from advtest.agents.policies import load_policy
-
         return load_policy(victim, victim_observation_space(), action_space()).predictor
     return victim
 

@@ -23,6 +23,8 @@ import numpy as np
 
 from advtest.agents.policies import LoadedPolicy, PolicyError, check_spaces, role_of_shape
 
+# advtest.envs.state_obs (gymnasium, pydantic) only for policies that read the state observation.
+
 
 def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"

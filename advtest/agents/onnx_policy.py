@@ -12,11 +12,14 @@ or env version than the run's is refused before any episode.
 from __future__ import annotations
 
 import hashlib
+import importlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+import advtest.agents.policies as policies
+from advtest.agents.imported import probe
 from advtest.agents.policies import (
     LoadedPolicy,
     MlpActor,
@@ -26,6 +29,8 @@ from advtest.agents.policies import (
     read_policy_file,
     role_of_shape,
 )
+
+# onnx is an optional extra (advtest[onnx]): imported where a model is read or built.
 
 OPSET = 17
 IR_VERSION = 8
@@ -40,8 +45,6 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _require(module: str, label: str) -> Any:
-    import importlib
-
     try:
         return importlib.import_module(module)
     except ImportError:
@@ -136,8 +139,6 @@ class OnnxPolicy:
 
 def load_onnx(path: Path, observation_space: Any, action_space: Any) -> LoadedPolicy:
     """An ONNX policy file, checked against the spaces (and its metadata) before any episode."""
-    from advtest.agents.imported import probe
-
     data = read_policy_file(path)
     policy = OnnxPolicy(data, str(path), int(np.prod(observation_space.shape)),
                         int(np.prod(action_space.shape)))
@@ -217,8 +218,6 @@ def export_onnx(spec: str, out: Path, *, trust: bool | None = None) -> Path:
     Raises:
         PolicyError: The policy cannot be loaded or is not an MLP advtest can export.
     """
-    import advtest.agents.policies as policies
-
     text = str(spec)
     path = Path(text) if text.endswith(".zip") else policies.shipped_policy_path(text)
     if not path.exists():

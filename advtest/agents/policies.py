@@ -44,6 +44,11 @@ import yaml
 
 from advtest.paths import policies_dir
 
+# torch, stable-baselines3 and gymnasium are imported inside the functions that build or load SB3
+# policies (and advtest.envs, spec_contract and agents.scripted, which pull in gymnasium): loading
+# an .onnx, scripted or imported policy, and `advtest --help`/`validate`, stay free of them.
+# agents.imported and agents.onnx_policy import this module: imported on use (a cycle).
+
 MANIFEST = "MANIFEST.yaml"
 #: Environment variable that, set to ``1``, allows unpickling path-loaded zips.
 TRUST_ENV = "ADVTEST_TRUST_POLICIES"

@@ -46,6 +46,11 @@ from advtest.agents.policies import (
     zip_metadata,
 )
 from advtest.envs.core import N_FRAMES, POSITION_SCALE_M, VICTIM_FRAME
+from advtest.envs.parking import action_space
+from advtest.scenario.spec import VehicleSpec
+from advtest.spec_contract import observation_space
+
+# torch only when an SB3 actor is converted.
 
 FEATURES = ("x", "y", "vx", "vy", "cos_h", "sin_h")
 SCALES = np.array([100.0, 100.0, 5.0, 5.0, 1.0, 1.0])
@@ -62,8 +67,6 @@ KEYS = ("achieved_goal", "desired_goal", "observation")
 
 
 def _vehicle_defaults() -> dict[str, float]:
-    from advtest.scenario.spec import VehicleSpec
-
     v = VehicleSpec()
     return {"max_speed": v.max_speed, "max_steer_rad": math.radians(v.max_steer),
             "max_accel": v.max_accel, "max_brake": v.max_brake}
@@ -89,9 +92,6 @@ class KinematicsGoalBridge:
                  max_accel: float | None = None, max_brake: float | None = None,
                  action_low: np.ndarray | None = None,
                  action_high: np.ndarray | None = None) -> None:
-        from advtest.envs.parking import action_space
-        from advtest.spec_contract import observation_space
-
         d = _vehicle_defaults()
         self.policy = policy
         self.goal = goal

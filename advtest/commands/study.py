@@ -10,12 +10,24 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from advtest.agents.policies import shipped_policy_path
 from advtest.attack import attack, parse_trained
 from advtest.fileio import check_regular
-from advtest.harness.runner import RunSpec, default_workers, execute, out_lock, write_results
+from advtest.harness.records import EpisodeRecord
+from advtest.harness.runner import (
+    CHUNK,
+    RunSpec,
+    _init_worker,
+    default_workers,
+    execute,
+    out_lock,
+    play_chunk,
+    write_results,
+)
 from advtest.harness.study import (
     ABLATION_CONDITIONS,
     HARDENED_CONDITIONS,
@@ -25,7 +37,10 @@ from advtest.harness.study import (
     missing_policies,
     provenance,
 )
+from advtest.paths import resolve_scenario
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
+from advtest.report.build import write_reports
+from advtest.report.figures import trajectory_figure, write_svg
 
 #: Where ``advtest study`` writes by default (ignored by git).
 SCRATCH_STUDY = Path("runs/study")
@@ -38,9 +53,6 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
                 workers: int, backend: str, out: Path, resume: bool, address: str | None,
                 episode: int | None = None, progress: bool = True) -> dict[str, Any]:
     """``advtest run``: play, write episodes.jsonl, results.json, report.md and report.html."""
-    from advtest.paths import resolve_scenario
-    from advtest.report.build import write_reports
-
     # Keep what the user typed (a path, or a shipped stem): replay commands stay portable.
     resolve_scenario(scenario)
     scenario_path = scenario
@@ -59,22 +71,15 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
 
 def _replay(scenario_path: str, victim: str, adversary: str, seed: int, episode: int,
             out: Path) -> dict[str, Any]:
-    from dataclasses import asdict
-
-    from advtest.harness.runner import CHUNK, _init_worker, play_chunk
-
     spec = RunSpec(scenario_path, victim, adversary, episodes=(episode // CHUNK + 1) * CHUNK,
                    seed=seed)
     _init_worker(spec)
     records = play_chunk((episode // CHUNK) * CHUNK)
     record = next(r for r in records if r["episode"] == episode)
     out.mkdir(parents=True, exist_ok=True)
-    from advtest.harness.records import EpisodeRecord
 
     rec = EpisodeRecord.from_dict(record)
     (out / "replay.jsonl").write_text(rec.to_json() + "\n", encoding="utf-8")
-    from advtest.report.figures import trajectory_figure, write_svg
-
     write_svg(trajectory_figure(rec, f"episode {episode}: {rec.termination}"),
               out / f"replay_{episode}.svg")
     print(f"episode {episode} (seed {rec.seed}): {rec.termination}, victim hit "
@@ -109,8 +114,6 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
     Raises:
         ValueError: ``out`` holds tracked files and ``publish`` is not set.
     """
-    from advtest.report.build import write_reports
-
     if not publish:
         tracked = tracked_files_under(out)
         if tracked:
@@ -133,7 +136,6 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
               f"--out {m.path})", file=sys.stderr)
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
-    from advtest.agents.policies import shipped_policy_path
 
     plan = [(name, scenario, adversary, victim)
             for name, (scenario, adversary) in STUDY_CONDITIONS.items()]

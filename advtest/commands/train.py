@@ -14,9 +14,9 @@ from typing import Any
 
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
 from advtest.paths import resolve_config
+from advtest.train import curves  # curves.DEFAULT_OUT read at call time (tests point it away)
 from advtest.train.adversary import train_adversary
 from advtest.train.curves import (
-    DEFAULT_OUT,
     copy_curve_csv,
     publish_adversary_curve,
     publish_hardening_curve,
@@ -51,7 +51,7 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
         "command": command,
         **summary,
     })
-    publish_victim_curve(work_curve, DEFAULT_OUT, name=out.stem)
+    publish_victim_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
     evals = summary.get("eval_by_scenario") or {"nominal": summary["eval_nominal_1000"]}
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...); success over fixed-seed episodes:")
     for name, final in evals.items():
@@ -73,7 +73,7 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
     entry = write_manifest_entry(out, {
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
         "command": command, "victim": victim, "scenario": scenario, **summary})
-    publish_adversary_curve(work_curve, DEFAULT_OUT, name=out.stem)
+    publish_adversary_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 
@@ -93,9 +93,9 @@ def harden_victim_command(init: Path | None, against: str, out: Path, *,
                    f"--out {out}",
         **summary})
     if summary.get("method") == "dagger":
-        publish_hardening_curve(work_curve, DEFAULT_OUT, name=out.stem)
+        publish_hardening_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
     else:  # the PPO run's curve has no figure of its own
-        copy_curve_csv(work_curve, DEFAULT_OUT, out.stem)
+        copy_curve_csv(work_curve, curves.DEFAULT_OUT, out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from advtest.scenario.layout import Layout
+from advtest.scenario.sampling import block_area
 from advtest.sim.vehicle import wrap_angle
 from advtest.sim.world import PENETRATION_TOLERANCE_M, Category, World
 from advtest.spaces import (
@@ -177,8 +178,6 @@ class Match:
         self.world = World(layout)
         self._variant_boxes: list[tuple[str, Any, str]] = []
         if block_variants and layout.adversaries:
-            from advtest.scenario.sampling import block_area
-
             for area, rule in BLOCK_VARIANTS:
                 box = block_area(layout.target_slot, layout.lot.aisle_width_m, area)
                 self._variant_boxes.append((f"{area}/{rule}", box, rule))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
@@ -38,7 +39,6 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self.set_scenario(scenario)
         self.reward_mode = reward_mode
-        import gymnasium as gym
 
         self.np_random = gym.utils.seeding.np_random(None)[0]
         n = len(self._draw_layout(None).adversaries)
@@ -73,8 +73,6 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         """Start a match in a freshly drawn layout."""
         if seed is not None:
-            import gymnasium as gym
-
             self.np_random = gym.utils.seeding.np_random(seed)[0]
         layout = self._draw_layout(options)
         if len(layout.adversaries) != len(self.possible_agents) - 1:

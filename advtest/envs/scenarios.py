@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from advtest.paths import resolve_scenario
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout
@@ -20,8 +21,6 @@ ScenarioLike = str | Path | ScenarioSpec | LayoutFactory
 def layout_factory(scenario: ScenarioLike) -> tuple[LayoutFactory, str]:
     """A ``seed -> Layout`` function and a label for a scenario path, spec or factory."""
     if isinstance(scenario, (str, Path)):
-        from advtest.paths import resolve_scenario
-
         scenario = load_scenario(resolve_scenario(scenario))
     if isinstance(scenario, ScenarioSpec):
         spec = scenario
@@ -68,7 +67,6 @@ class ScenarioMixture:
     def __init__(self, scenarios: list[str | Path | ScenarioSpec]) -> None:
         if not scenarios:
             raise ValueError("ScenarioMixture needs at least one scenario")
-        from advtest.paths import resolve_scenario
 
         self.specs = [s if isinstance(s, ScenarioSpec) else load_scenario(resolve_scenario(s))
                       for s in scenarios]

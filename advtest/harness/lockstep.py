@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from advtest.envs.core import Match
+from advtest.envs.state_obs import observation_mode, state_observation
 from advtest.scenario.layout import Layout
 from advtest.spaces import (
     ACTION_HIGH,
@@ -63,8 +64,6 @@ def play_lockstep(
             if on_reset is not None:
                 on_reset(key, layout)
             active.append((key, Match(layout, block_variants=block_variants)))
-
-    from advtest.envs.state_obs import observation_mode, state_observation
 
     state_mode = observation_mode(victim) == "state"
     refill()

@@ -14,6 +14,7 @@ from pathlib import Path
 from types import UnionType
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
+from advtest.fileio import open_regular
 from advtest.records import (  # noqa: F401 - the contract lives on the ground floor
     ADVERSARY_PARTIES,
     OPTIONAL_FIELDS,
@@ -21,6 +22,9 @@ from advtest.records import (  # noqa: F401 - the contract lives on the ground f
     EpisodeRecord,
     Termination,
 )
+
+# The scenario layout (pydantic) only when a record's layout is rebuilt: reading records (the
+# pytest plugin's gates, reports) stays light.
 
 
 class PoseDecimator:
@@ -115,8 +119,6 @@ def iter_records(path: Path) -> Iterator[EpisodeRecord]:
     (unknown keys are allowed, for forward compatibility), else ``RecordError`` names the file
     and the line.
     """
-    from advtest.fileio import open_regular
-
     with open_regular(path) as raw:
         for number, line_bytes in enumerate(raw, start=1):
             if not line_bytes.endswith(b"\n"):

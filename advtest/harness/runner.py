@@ -28,10 +28,21 @@ from typing import Any
 
 import numpy as np
 
+from advtest.agents.policies import PolicyError, load_policy
+from advtest.agents.scripted import episode_drivers
+from advtest.fileio import NotRegularFileError, check_regular, read_regular_text
 from advtest.harness.records import EpisodeRecord, RecordError, iter_records
 from advtest.harness.seeding import episode_seed
+from advtest.paths import resolve_scenario
+from advtest.progress import progress_bar
+from advtest.scenario.loader import load_scenario
+from advtest.scenario.sampling import sample_layout
 from advtest.scenario.spec import MAX_EPISODE_STEPS
 from advtest.spaces import ENV_VERSION
+
+# Imported inside the functions that play or start workers: advtest.envs and harness.lockstep
+# (pymunk), torch and ray, so that importing the runner (the CLI's error reporting, the pytest
+# plugin, report rebuilding) stays free of them; fcntl and ctypes where the platform may lack them.
 
 #: Episodes per lockstep chunk: the unit of work and of determinism.
 CHUNK = 16
@@ -70,8 +81,6 @@ class EpisodeRandom:
 
     def drivers(self, rngs: dict[int, np.random.Generator]) -> Any:
         """The lockstep adversary for one chunk of episodes."""
-        from advtest.agents.scripted import episode_drivers
-
         return episode_drivers(self.kind, rngs)
 
 
@@ -94,7 +103,6 @@ Predictors = Mapping[str, Any]
 
 def load_run_policies(spec: RunSpec, predictors: Predictors | None = None) -> _Policies:
     """Load the victim and the adversary of a run (raises PolicyError with a clear message)."""
-    from advtest.agents.policies import load_policy
     from advtest.envs.adversarial import adversary_observation_space
     from advtest.envs.parking import action_space, victim_observation_space
 
@@ -125,9 +133,6 @@ def _check_policy_path(role: str, name: str) -> None:
     ``open()`` of a FIFO blocks until a writer appears, and a device never ends: both would
     hang the loader. Kinds (``victim``, ``random``, ...) are not paths and pass.
     """
-    from advtest.agents.policies import PolicyError
-    from advtest.fileio import NotRegularFileError, check_regular
-
     if not name.endswith(".zip"):
         return
     try:
@@ -142,8 +147,6 @@ def _init_worker(spec: RunSpec, predictors: Predictors | None = None) -> None:
     import torch
 
     torch.set_num_threads(1)
-    from advtest.paths import resolve_scenario
-    from advtest.scenario.loader import load_scenario
 
     _WORKER["spec"] = spec
     _WORKER["scenario"] = load_scenario(resolve_scenario(spec.scenario))
@@ -213,8 +216,6 @@ def play_episodes(spec: RunSpec, scenario: Any, policies: _Policies,
     memory): records as dicts, in index order.
     """
     from advtest.harness.lockstep import play_lockstep
-    from advtest.scenario.sampling import sample_layout
-
     stop = min(start + CHUNK, spec.episodes)
     seeds = {i: episode_seed(spec.seed, i) for i in range(start, stop)}
 
@@ -478,8 +479,6 @@ def resume_changes(before: Mapping[str, Any], now: Mapping[str, Any]) -> list[st
 
 
 def _read_run_file(path: Path) -> dict[str, Any] | None:
-    from advtest.fileio import read_regular_text
-
     if not path.exists():
         return None
     try:
@@ -590,11 +589,6 @@ def execute(spec: RunSpec, out: Path, *, workers: int = 1, backend: str = "local
 def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bool,
              address: str | None, progress: bool, label: str | None,
              predictors: Predictors | None) -> RunOutcome:
-    from advtest.fileio import NotRegularFileError, check_regular
-    from advtest.paths import resolve_scenario
-    from advtest.progress import progress_bar
-    from advtest.scenario.loader import load_scenario
-
     scenario = load_scenario(resolve_scenario(spec.scenario))  # ScenarioError: located, clean
     check_episode_steps(scenario.episode.to_settings().max_steps)
     policies = load_run_policies(spec, predictors)  # PolicyError before any episode runs

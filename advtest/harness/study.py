@@ -8,13 +8,19 @@ shipped policies a study needs. The command bodies, which also write reports, ar
 from __future__ import annotations
 
 import datetime as _dt
+import json
 import platform
+import shlex
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from advtest.harness.runner import RunOutcome
+from advtest import __version__
+from advtest.agents.policies import SHIPPED_NAMES, read_manifest, shipped_policy_path
+from advtest.harness.runner import RunOutcome, default_workers
+from advtest.metrics import summarize
+from advtest.provenance import git_commit
 
 #: The paper's conditions: name -> (scenario stem, adversary kind).
 STUDY_CONDITIONS: dict[str, tuple[str, str]] = {
@@ -41,9 +47,6 @@ HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
 
 def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Provenance block of results.json: versions, commit, command, machine."""
-    from advtest import __version__
-    from advtest.provenance import git_commit
-
     block = {
         "advtest_version": __version__,
         "git_commit": git_commit(),
@@ -57,15 +60,11 @@ def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, A
 
 
 def _cores() -> int:
-    from advtest.harness.runner import default_workers
-
     return default_workers()
 
 
 def condition_entry(outcome: RunOutcome) -> dict[str, Any]:
     """One ``results.json`` condition from a finished run."""
-    from advtest.metrics import summarize
-
     spec = outcome.spec
     return {
         "scenario": outcome.records[0].scenario if outcome.records else spec.scenario,
@@ -92,13 +91,10 @@ def adversary_provenance(adversary: str, adversary_sha256: str | None,
     A learned adversary is looked up by its sha256 in the shipped manifest (its ``victim`` and
     ``scenario``) or in the ``meta.json`` of an ``advtest attack`` cache entry beside the zip.
     """
-    import json
-
     if adversary == "none":
         return "no adversary"
     if adversary in ("random", "scripted-exit"):
         return "scripted (not trained)"
-    from advtest.agents.policies import read_manifest
 
     trained_victim_sha = trained_scenario = None
     label = "?"
@@ -134,8 +130,6 @@ def adversary_provenance(adversary: str, adversary_sha256: str | None,
 
 def command_line() -> str:
     """The command as typed (argv[0] shortened to ``advtest``)."""
-    import shlex
-
     return " ".join(["advtest", *(shlex.quote(a) for a in sys.argv[1:])])
 
 
@@ -150,8 +144,6 @@ class Missing:
 
 def missing_policies(victim: str) -> list[Missing]:
     """Shipped policies the study needs that are absent."""
-    from advtest.agents.policies import SHIPPED_NAMES, shipped_policy_path
-
     missing = []
     if victim in SHIPPED_NAMES or victim.endswith((".zip", ".onnx")):  # not module:factory
         path = Path(victim) if victim.endswith((".zip", ".onnx")) else shipped_policy_path(victim)

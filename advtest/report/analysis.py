@@ -33,6 +33,8 @@ from advtest.harness.gates import Result
 from advtest.harness.records import EpisodeRecord, replay_command
 from advtest.metrics import two_proportion_test, wilson_interval
 
+# The scenario loader (pydantic) only when a run folder's expect: gates are evaluated.
+
 #: Below this speed (m/s) the victim counts as stopped.
 STOPPED_M_S = 0.2
 #: A victim whose path is shorter than this (m) never moved.

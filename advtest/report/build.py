@@ -25,9 +25,13 @@ import jinja2
 from markupsafe import Markup, escape
 
 import advtest
+import advtest.metrics as metrics_module
 from advtest.harness.records import EpisodeRecord, iter_records, read_records
-from advtest.metrics import compare, episode_values, summarize
+from advtest.metrics import MetricChange, compare, episode_values, summarize, two_proportion_test
 from advtest.report import analysis, plots
+from advtest.textsafe import code_span
+
+# matplotlib (advtest.report.figures) only when trajectory figures are drawn.
 
 #: Condition names of the study, in the paper's order.
 STUDY_CONDITIONS: tuple[str, ...] = ("training", "random", "zero-sum", "safe")
@@ -145,8 +149,6 @@ def _md_text(value: str) -> str:
 
 
 def _md_code(value: str) -> str:
-    from advtest.textsafe import code_span
-
     return code_span(value)  # a fence its content cannot close, pipes escaped for tables
 
 
@@ -561,8 +563,6 @@ def _alignment_rows(views: Sequence[_ConditionView]) -> list[dict[str, Any]]:
 
 def _metric_label(key: str) -> str:
     """A metric's display label: the metric registry's, if it has one, else ours."""
-    import advtest.metrics as metrics_module
-
     for attribute in ("METRICS", "REGISTRY"):
         registry = getattr(metrics_module, attribute, None)
         entry = registry.get(key) if isinstance(registry, Mapping) else None
@@ -599,8 +599,6 @@ def _change_rows(current: _ConditionView, reference: _ConditionView,
                  cur_records: Sequence[EpisodeRecord], ref_records: Sequence[EpisodeRecord]
                  ) -> list[Any]:
     """metrics.compare of two conditions plus the record-derived collision rates."""
-    from advtest.metrics import MetricChange, two_proportion_test
-
     changes = list(compare(
         current.metrics, reference.metrics,
         int(current.metrics.get("episodes") or len(cur_records) or 1),

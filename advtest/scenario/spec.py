@@ -51,6 +51,9 @@ if TYPE_CHECKING:
 
     from advtest.scenario.layout import Layout
 
+# checks, errors, distributions and sampling import ScenarioSpec from here: the methods import
+# them on use (a cycle).
+
 #: Metric names an ``expect`` entry may name (the keys of ``results.json``'s ``metrics``); the
 #: registry (``advtest.metric_registry``) defines them.
 METRIC_NAMES: tuple[str, ...] = tuple(m.key for m in METRICS)

@@ -20,14 +20,24 @@ from typing import Any
 import numpy as np
 import yaml
 
+from advtest.agents.defaults import make_adversarial_env
+from advtest.agents.policies import load_policy, mlp_actor_from_sb3
+from advtest.envs.scenarios import layout_factory
+from advtest.envs.spaces_only import dummy_env
 from advtest.harness.lockstep import play_lockstep
+from advtest.harness.runner import RunSpec, record_from_match
 from advtest.harness.seeding import episode_seed
+from advtest.metric_registry import episode_values
+from advtest.spaces import action_space, victim_observation_space
 from advtest.train.common import (
     RunState,
     learn_remaining,
     periodic_callback,
     ppo_hyperparameters,
 )
+
+# torch and stable-baselines3 are imported inside the training functions: evaluate_pair (used by
+# `advtest attack` campaigns and the hardening rounds' evaluations) runs without them.
 
 #: The columns of an adversary's evaluation (curve CSV and manifest), in order.
 EVAL_KEYS = ("victim_success", "adversary_victim_contact_rate", "victim_collision_rate",
@@ -41,10 +51,6 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     By the metric registry's definitions (``victim_collision_rate``: any victim collision;
     CR_V: ``adversary_victim_contact_rate``).
     """
-    from advtest.envs.scenarios import layout_factory
-    from advtest.harness.runner import RunSpec, record_from_match
-    from advtest.metric_registry import episode_values
-
     factory, label = layout_factory(scenario)
     spec = RunSpec(scenario=str(label), victim="victim", adversary="training",
                    episodes=episodes, seed=seed)
@@ -69,8 +75,6 @@ def plain_copy(model: Any, arch: list[int], log_std: float) -> Any:
     import torch
     from stable_baselines3 import PPO
 
-    from advtest.envs.spaces_only import dummy_env
-
     plain = PPO("MlpPolicy", dummy_env(model.observation_space, model.action_space),
                 policy_kwargs={"net_arch": dict(pi=arch, vf=arch), "log_std_init": log_std},
                 device="cpu")
@@ -91,8 +95,6 @@ def co_policy_sync() -> Any:
     to subprocess envs and to evaluate at every step.
     """
     from stable_baselines3.common.callbacks import BaseCallback
-
-    from advtest.agents.policies import mlp_actor_from_sb3
 
     class CoPolicySync(BaseCallback):
         def _sync(self) -> None:
@@ -129,10 +131,6 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
-
-    from advtest.agents.defaults import make_adversarial_env
-    from advtest.agents.policies import load_policy
-    from advtest.spaces import action_space, victim_observation_space
 
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))

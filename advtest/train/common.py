@@ -9,6 +9,10 @@ from pathlib import Path
 from typing import Any
 
 from advtest.envs.spaces_only import dummy_env  # noqa: E402,F401 - re-exported for trainers
+from advtest.progress import is_terminal, progress_bar
+
+# stable-baselines3 is imported inside the callback factories: RunState and the config helpers
+# stay importable without torch.
 
 #: The PPO settings read from a config's ``ppo`` section (SB3 constructor / load overrides).
 PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
@@ -81,7 +85,6 @@ def learn_remaining(model: Any, total_steps: int, done0: int, callback: Any,
     remaining = int(total_steps) - done0
     if remaining <= 0:
         return False
-    from advtest.progress import is_terminal, progress_bar
 
     callbacks = list(callback) if isinstance(callback, list | tuple) else [callback]
     tty = progress and is_terminal()

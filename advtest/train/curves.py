@@ -7,6 +7,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+# matplotlib (advtest.report.figures) only when a curve figure is drawn.
+
 DEFAULT_OUT = Path("reports/training")
 
 

@@ -21,15 +21,38 @@ from typing import Any
 import numpy as np
 import yaml
 
+from advtest.agents.policies import load_policy, shipped_policy_path
+from advtest.agents.scripted import episode_drivers
+from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import Match
-from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv
+from advtest.envs.parking import (
+    ACTION_HIGH,
+    ACTION_LOW,
+    ParkingEnv,
+    action_space,
+    victim_observation_space,
+)
 from advtest.envs.scenarios import layout_factory
+from advtest.harness.seeding import episode_seed
+from advtest.progress import progress_bar
+from advtest.train.adversary import evaluate_pair, train_adversary
 from advtest.train.common import (
     RunState,
     learn_remaining,
     periodic_callback,
     ppo_hyperparameters,
 )
+from advtest.train.victim import (
+    Condition,
+    Dataset,
+    behaviour_clone,
+    collect,
+    evaluate_victim,
+    teacher_factory,
+)
+
+# torch and stable-baselines3 are imported inside the training functions; advtest.metrics (scipy)
+# only when the hardening report is written.
 
 DEFAULT_CONFIG = Path("configs/hardening.yaml")
 ROUNDS_CONFIG = Path("configs/hardening_rounds.yaml")
@@ -38,15 +61,10 @@ NOMINAL_FLOOR = 0.95
 
 def _load_adversary(kind: str | Path | None) -> Any:
     """The predictor of an adversary kind or zip, or None for ``none``/None."""
-    from advtest.agents.policies import load_policy
-    from advtest.envs.adversarial import adversary_observation_space
-    from advtest.envs.parking import action_space
-
     if kind in (None, "none"):
         return None
     if kind in ("random", "scripted-exit"):
         # Stateful per-episode streams (collect starts one per episode and adversary).
-        from advtest.agents.scripted import episode_drivers
 
         return episode_drivers(kind)
     return load_policy(str(kind), adversary_observation_space(), action_space()).predictor
@@ -61,7 +79,6 @@ class HardeningEnv(ParkingEnv):
 
     def __init__(self, mix: list[tuple[str, str | None, float]]) -> None:
         super().__init__(mix[0][0])
-        from advtest.envs.adversarial import adversary_observation_space
 
         self._mix = []
         for scenario, adversary, weight in mix:
@@ -120,8 +137,6 @@ def _mix_from(against: list[str], cfg: dict[str, Any]) -> list[tuple[str, str | 
 def evaluate_mix(victim: Any, mix: list[tuple[str, str | None, float]], episodes: int,
                  seed: int) -> dict[str, float]:
     """Victim success per condition of the mix (keys: adversary kind, ``none``)."""
-    from advtest.train.victim import evaluate_victim
-
     out = {}
     for scenario, adversary, _ in mix:
         result = evaluate_victim(victim, scenario, episodes, seed,
@@ -139,8 +154,6 @@ def _score(result: dict[str, float], floor: float) -> float:
 
 def _teacher(cfg: dict[str, Any]) -> Any:
     """The teacher factory of the config's ``teacher`` section (the cautious one by default)."""
-    from advtest.train.victim import teacher_factory
-
     return teacher_factory(cfg.get("teacher"), default="cautious")
 
 
@@ -157,10 +170,6 @@ def harden_victim_dagger(init: Path, against: list[str], out: Path, cfg: dict[st
     """
     import torch
     from stable_baselines3 import PPO
-
-    from advtest.harness.seeding import episode_seed
-    from advtest.progress import progress_bar
-    from advtest.train.victim import Condition, Dataset, behaviour_clone, collect
 
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     d, ev = cfg["dagger"], cfg["eval"]
@@ -343,9 +352,6 @@ def _teacher_success(cfg: dict[str, Any], adversary: Any, episodes: int, seed: i
 
     What the student imitates bounds what it can learn: this is that bound for a round.
     """
-    from advtest.harness.seeding import episode_seed
-    from advtest.train.victim import Condition, collect
-
     factory, _ = layout_factory(cfg.get("adversarial_scenario", "adjacent_exit"))
     seeds = [episode_seed(seed, i) for i in range(episodes)]
     data, _ = collect(_teacher(cfg), None,
@@ -361,9 +367,6 @@ def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True
     Raises:
         ValueError: ``out`` holds rounds of another run (another config or starting victim).
     """
-    from advtest.train.adversary import evaluate_pair, train_adversary
-    from advtest.train.victim import evaluate_victim
-
     cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
     out.mkdir(parents=True, exist_ok=True)
     rows_path = out / "rounds.json"
@@ -387,8 +390,6 @@ def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True
         trained = train_adversary("zero-sum", Path(cfg["adversary_config"]), adversary,
                                   init=None, victim=str(current), scenario="adjacent_exit",
                                   progress=progress, seed_offset=r - 1)
-        from advtest.agents.policies import load_policy, shipped_policy_path
-        from advtest.envs.parking import action_space, victim_observation_space
 
         def load_victim(path: Path) -> Any:
             return load_policy(str(path), victim_observation_space(), action_space()).predictor

@@ -8,7 +8,12 @@ from typing import Any
 
 import yaml
 
+from advtest import __version__
 from advtest.agents.policies import MANIFEST, sha256_of
+from advtest.provenance import DirtyTreeError, changed_files, head_commit
+
+# policies_dir is looked up at call time (tests point it elsewhere); torch, stable-baselines3 and
+# advtest.spaces (gymnasium) only when an entry records their versions.
 
 #: What a training run itself writes into a checkout: not a change to the code that made it.
 TRAINING_OUTPUTS = ("policies/", "reports/training/")
@@ -16,8 +21,6 @@ TRAINING_OUTPUTS = ("policies/", "reports/training/")
 
 def git_commit() -> str:
     """HEAD, with ``-dirty`` if tracked files other than training outputs changed."""
-    from advtest.provenance import changed_files, head_commit
-
     head = head_commit()
     if head is None:
         return "unknown"
@@ -32,8 +35,6 @@ def require_clean_for(out: Path, what: str) -> None:
     commit that reproduces it.
     """
     from advtest.paths import policies_dir
-    from advtest.provenance import DirtyTreeError, changed_files
-
     try:
         shipped = Path(out).resolve().parent == policies_dir().resolve()
     except OSError:
@@ -54,7 +55,6 @@ def write_manifest_entry(policy: Path, entry: dict[str, Any]) -> dict[str, Any]:
     import stable_baselines3
     import torch
 
-    from advtest import __version__
     from advtest.spaces import ENV_VERSION
 
     path = policy.parent / MANIFEST

@@ -25,6 +25,8 @@ Every phase checkpoints into ``<out>.work/`` and a rerun of the same command res
 from __future__ import annotations
 
 import csv
+import functools
+import glob
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,11 +35,19 @@ from typing import Any
 import numpy as np
 import yaml
 
+from advtest.agents.scripted import ScriptedParker
+from advtest.agents.teacher import CautiousTeacher, ParkerTeacher
+from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import Match
-from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, victim_observation_space
+from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv, victim_observation_space
+from advtest.envs.scenarios import ScenarioMixture, layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.seeding import episode_seed
+from advtest.progress import progress_bar
 from advtest.train.common import RunState, learn_remaining, periodic_callback
+
+# torch and stable-baselines3 are imported inside the training functions (evaluate_victim runs
+# without them); the planner teacher (rsplan, scipy) only when a config asks for it.
 
 
 @dataclass
@@ -55,8 +65,6 @@ class EvalResult:
 def evaluate_victim(predictor: Any, scenario: Any, episodes: int, seed: int,
                     adversary: Any = None) -> EvalResult:
     """Success of ``predictor`` over ``episodes`` fixed-seed layouts of ``scenario``."""
-    from advtest.envs.scenarios import layout_factory
-
     factory, _ = layout_factory(scenario)
     jobs = ((i, factory(episode_seed(seed, i))) for i in range(episodes))
     outcomes: list[Match] = [f.match for f in play_lockstep(jobs, predictor, adversary, batch=32)]
@@ -78,8 +86,6 @@ def evaluate_victim(predictor: Any, scenario: Any, episodes: int, seed: int,
 
 def config_scenarios(cfg: dict[str, Any]) -> list[str]:
     """The scenario files of a training config: ``scenarios`` (files and globs) or ``scenario``."""
-    import glob
-
     names = cfg.get("scenarios") or [cfg["scenario"]]
     out: list[str] = []
     for name in names:
@@ -182,9 +188,6 @@ def collect(teacher: Any, driver: Any | None, conditions: Condition | list[Condi
     or an object with a batched ``predict`` (the scripted parker). Episode ``k`` is played in
     ``conditions[k % len(conditions)]``, with the layout drawn from ``seeds[k]``.
     """
-    from advtest.agents.teacher import ParkerTeacher
-    from advtest.envs.adversarial import adversary_observation_space
-
     if hasattr(teacher, "predict"):
         parker = teacher
         teacher = lambda: ParkerTeacher(parker)  # noqa: E731
@@ -356,8 +359,6 @@ def teacher_factory(section: dict[str, Any] | None, default: str = "scripted") -
     ``kind: cautious`` the scripted parker with yielding rules (``advtest.agents.teacher``);
     ``kind: scripted`` the scripted parker itself. The other keys are the teacher's settings.
     """
-    import functools
-
     settings = dict(section or {})
     kind = settings.pop("kind", default)
     if kind == "planner":
@@ -365,13 +366,10 @@ def teacher_factory(section: dict[str, Any] | None, default: str = "scripted") -
 
         return functools.partial(PlannerTeacher, **settings)
     if kind == "cautious":
-        from advtest.agents.teacher import CautiousTeacher
-
         return functools.partial(CautiousTeacher, **settings)
     if kind == "scripted":
         if settings:
             raise ValueError(f"the scripted teacher takes no settings, got {sorted(settings)}")
-        from advtest.agents.scripted import ScriptedParker
 
         return ScriptedParker()
     raise ValueError(f"teacher.kind must be planner, cautious or scripted, got {kind!r}")
@@ -384,10 +382,6 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
-
-    from advtest.envs.parking import ParkingEnv
-    from advtest.envs.scenarios import ScenarioMixture, layout_factory
-    from advtest.progress import progress_bar
 
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
