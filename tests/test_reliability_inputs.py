@@ -20,8 +20,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from test_reliability import _short_scenario
 
 from advtest.harness import runner
@@ -92,37 +90,26 @@ def test_the_runner_enforces_the_step_bound_at_runtime(short: Path, tmp_path: Pa
         play_episodes(spec, load_scenario(short), policies, 0)
 
 
-def test_records_keep_a_bounded_number_of_poses() -> None:
-    poses = [[float(i), 0.0, 0.0] for i in range(100_001)]
-    trajectory = {"dt_s": 0.1, "victim": poses, "adversaries": [poses, poses[:10]]}
-    bounded = runner.bounded_trajectory(trajectory)
-    assert len(bounded["victim"]) <= runner.MAX_RECORD_POSES + 1
-    assert bounded["victim"][0] == poses[0] and bounded["victim"][-1] == poses[-1]
-    assert bounded["dt_s"] == pytest.approx(0.1 * (bounded["victim"][1][0] - poses[0][0]))
-    assert len(bounded["adversaries"][0]) == len(bounded["victim"])
-    assert bounded["adversaries"][1] == [poses[0], poses[9]]  # first and last kept
-    short_one = {"dt_s": 0.1, "victim": poses[:50], "adversaries": []}
-    assert runner.bounded_trajectory(short_one) is short_one
+def test_records_keep_a_bounded_evenly_spaced_trajectory(monkeypatch) -> None:
+    # Match decimates while the episode runs (the one decimation a record's trajectory gets):
+    # at most MAX_TRAJECTORY_POSES + 1 poses a vehicle, every k-th step, the final pose kept.
+    from advtest.envs import core
+    from advtest.envs.scenarios import layout_factory
 
-
-@settings(max_examples=100)
-@given(st.integers(1, 3000), st.integers(2, 40))
-def test_pose_decimator_bounds_memory_and_keeps_even_spacing(n: int, max_poses: int) -> None:
-    from advtest.harness.records import PoseDecimator
-
-    decimator = PoseDecimator(max_poses)
-    for i in range(n):
-        decimator.append(i)
-        assert len(decimator._kept) <= max_poses  # bounded while the episode runs
-    poses = decimator.poses()
-    assert poses[0] == 0 and poses[-1] == n - 1
-    assert len(poses) <= max_poses + 1
-    body = poses[:-1] if (n - 1) % decimator.stride else poses
-    assert body == list(range(0, n, decimator.stride))
-    if n <= max_poses:
-        assert poses == list(range(n))
-    else:
-        assert len(poses) >= max_poses // 2
+    monkeypatch.setattr(core, "MAX_TRAJECTORY_POSES", 4)
+    factory, _ = layout_factory("adjacent_exit")
+    match = core.Match(factory(0))
+    for _ in range(37):
+        match.step([0.0, 0.0, 0.0, 0.0], [[0.0, 0.0, 0.0, 0.0]] * len(match.world.adversaries))
+    trajectory = match.trajectory()
+    victim = trajectory["victim"]
+    assert 2 <= len(victim) <= 4 + 1
+    assert all(len(path) == len(victim) for path in trajectory["adversaries"])
+    dt = match.layout.episode.dt_s
+    stride_steps = round(trajectory["dt_s"] / dt)
+    assert stride_steps > 1 and (len(victim) - 2) * stride_steps <= match.steps
+    final = match.world.victim.centre_xy()
+    assert victim[-1][:2] == [round(final[0], 3), round(final[1], 3)]
 
 
 # --------------------------------------------------------------------------- F3: FIFOs

@@ -27,49 +27,6 @@ from advtest.records import (  # noqa: F401 - the contract lives on the ground f
 # pytest plugin's gates, reports) stays light.
 
 
-class PoseDecimator:
-    """A stream of poses kept evenly spaced in bounded memory: at most ``max_poses + 1``.
-
-    Poses ``0, s, 2s, ...`` are kept with stride ``s`` (1 at first); whenever more than
-    ``max_poses`` are held, every other one is dropped and ``s`` doubles. The final pose is
-    always returned. An episode of ``n <= max_poses`` poses keeps them all; a longer one keeps
-    between ``max_poses / 2`` and ``max_poses + 1`` of them, ``stride`` apart in time. Meant
-    for ``Match`` (which today keeps every pose of an episode until it ends).
-
-    >>> d = PoseDecimator(max_poses=4)
-    >>> for i in range(10):
-    ...     d.append([float(i), 0.0, 0.0])
-    >>> [p[0] for p in d.poses()], d.stride
-    ([0.0, 4.0, 8.0, 9.0], 4)
-    """
-
-    def __init__(self, max_poses: int = 300) -> None:
-        if max_poses < 2:
-            raise ValueError(f"max_poses must be >= 2, got {max_poses}")
-        self.max_poses = max_poses
-        self.stride = 1
-        self.count = 0
-        self._kept: list[Any] = []
-        self._last: Any = None
-
-    def append(self, pose: Any) -> None:
-        """Add the next pose of the stream."""
-        if self.count % self.stride == 0:
-            self._kept.append(pose)
-            if len(self._kept) > self.max_poses:
-                del self._kept[1::2]
-                self.stride *= 2
-        self._last = pose
-        self.count += 1
-
-    def poses(self) -> list[Any]:
-        """The kept poses, in order, the final one included."""
-        kept = list(self._kept)
-        if self.count and (self.count - 1) % self.stride:
-            kept.append(self._last)
-        return kept
-
-
 def run_command_line(scenario: str, *, victim: str, adversary: str, seed: int,
                      episodes: int | None = None, episode: int | None = None) -> str:
     """The ``advtest run`` command line of a run (``episodes``), or of one of its episodes."""

@@ -350,7 +350,7 @@ def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,
         block_time_steps=tally.block_time_steps,
         min_distance_av_m=min_distance,
         fault=getattr(match, "fault_description", None),
-        trajectory=bounded_trajectory(match.trajectory()),
+        trajectory=match.trajectory(),  # decimated by Match: at most 301 poses a vehicle
         victim_impact_speed_m_s=tally.victim_impact_speed_m_s,
         victim_impact_with=tally.victim_impact_with,
         contacts=list(tally.contacts),
@@ -362,34 +362,6 @@ def record_from_match(match: Any, episode: int, seed: int, spec: RunSpec,
         block_time_by_rule=tally.block_time_by_rule,
         layout=match.layout.to_dict(),
     )
-
-
-#: Most poses per vehicle a record keeps (plus the final one); matches ``Match``'s decimation.
-MAX_RECORD_POSES = 300
-
-
-def bounded_trajectory(trajectory: dict[str, Any],
-                       max_poses: int = MAX_RECORD_POSES) -> dict[str, Any]:
-    """``trajectory`` with at most ``max_poses + 1`` poses per vehicle (the last one kept).
-
-    ``Match.trajectory()`` decimates already; this bounds every record the runner writes
-    whatever the match gives, by keeping every k-th pose (``dt_s`` scaled by k).
-    """
-    paths = [trajectory.get("victim") or [], *(trajectory.get("adversaries") or [])]
-    longest = max((len(p) for p in paths), default=0)
-    if longest <= max_poses + 1:
-        return trajectory
-    stride = math.ceil((longest - 1) / max_poses)
-
-    def thin(path: list[Any]) -> list[Any]:
-        kept = path[::stride]
-        if path and (len(path) - 1) % stride:
-            kept.append(path[-1])
-        return kept
-
-    return {**trajectory, "dt_s": trajectory.get("dt_s", 0.0) * stride,
-            "victim": thin(trajectory.get("victim") or []),
-            "adversaries": [thin(p) for p in trajectory.get("adversaries") or []]}
 
 
 @dataclass

@@ -195,9 +195,7 @@ class World:
         self.space.collision_slop = COLLISION_SLOP_M
         self.space.iterations = 20
         self.contacts: Counter[tuple[Category, Category]] = Counter()
-        #: Contacts that began during the last ``step`` call.
-        self.new_contacts: list[tuple[Category, Category]] = []
-        #: The same, with severity.
+        #: Contacts that began during the last ``step`` call, with severity.
         self.new_contact_events: list[Contact] = []
         self._awaiting_impulse: dict[tuple[int, int], Contact] = {}
         #: Deepest interpenetration of any two shapes seen so far [m] (>= 0).
@@ -255,7 +253,6 @@ class World:
             car.vehicle.command(0.0, 1.0, 0.0, False, self.dt_s)
             car.drive(0.0, 0.0)
         self.space.step(1e-6)  # detect overlaps present at the start
-        self.new_contacts.clear()
         self.new_contact_events.clear()
 
     # -- construction helpers -------------------------------------------------------------
@@ -291,7 +288,6 @@ class World:
         event = Contact(pair[0], pair[1], adv[0] if adv else None, speed,
                         other_adversary=adv[1] if len(adv) > 1 else None)
         self.contacts[pair] += 1
-        self.new_contacts.append(pair)
         self.new_contact_events.append(event)
         self._awaiting_impulse[(id(sa), id(sb))] = event
         self._track_penetration(arbiter)
@@ -368,7 +364,6 @@ class World:
                 brake in [0, 1], steer in [-1, 1], reverse when > 0.5); None brakes to a stop.
             adversary_actions: One action per adversary, same layout; missing ones brake.
         """
-        self.new_contacts.clear()
         self.new_contact_events.clear()
         dt = self.dt_s
         self.victim.command(*_unpack(victim_action), dt)
@@ -395,7 +390,7 @@ class World:
         self._awaiting_impulse.clear()
         for car in cars:
             car.sync(dt)
-        return list(self.new_contacts)
+        return [(event.a, event.b) for event in self.new_contact_events]
 
     def outside_lot(self) -> list[str]:
         """Cars whose centre lies outside the lot's bounds (``victim``, ``adversary0``, ...)."""
