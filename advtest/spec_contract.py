@@ -7,7 +7,6 @@ bounds match the env's observation spaces). Sizes, scales and bounds are read fr
 not retyped, so they cannot drift apart silently.
 
 Regenerate the page after editing this module::
-
     python -m advtest.spec_contract --markdown > docs/victim_contract.md
 """
 
@@ -19,6 +18,7 @@ import sys
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
+from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import (
     ADVERSARY_FRAME,
     N_FRAMES,
@@ -27,6 +27,8 @@ from advtest.envs.core import (
     RANGE_MAX_M,
     VICTIM_FRAME,
 )
+from advtest.envs.parking import victim_observation_space
+from advtest.scenario.spec import EpisodeSpec, VehicleSpec
 
 #: The env version this contract describes (advtest.envs.ENV_VERSION once the v1 envs land).
 CONTRACT_VERSION = 1
@@ -80,8 +82,6 @@ class ActionElement:
 
 
 def _vehicle_defaults() -> dict[str, float]:
-    from advtest.scenario.spec import EpisodeSpec, VehicleSpec
-
     v, e = VehicleSpec(), EpisodeSpec()
     return {"max_speed": v.max_speed, "max_reverse_speed": v.max_reverse_speed,
             "max_steer": v.max_steer, "max_steer_rate": v.max_steer_rate,
@@ -177,12 +177,8 @@ def _with_bounds(rows: list[tuple[str, str, str, str, str]], role: Role) -> list
 def observation_space(role: Role) -> Any:
     """The env's observation space of a role (a gymnasium Box)."""
     if role == "victim":
-        from advtest.envs.parking import victim_observation_space
-
         return victim_observation_space()
     if role == "adversary":
-        from advtest.envs.adversarial import adversary_observation_space
-
         return adversary_observation_space()
     raise ValueError(f"unknown role {role!r}; known: {', '.join(ROLES)}")
 
@@ -334,14 +330,9 @@ def markdown() -> str:
     return "\n".join(out)
 
 
-def spec_command(role: str, *, as_json: bool = False) -> int:
-    """``advtest spec ROLE [--json]``: print the contract."""
-    if role not in ROLES:
-        print(f"advtest: unknown role {role!r}; known: {', '.join(ROLES)}", file=sys.stderr)
-        return 1
-    text = json.dumps(contract(role), indent=2) + "\n" if as_json else _text(role)  # type: ignore[arg-type]
-    sys.stdout.write(text)
-    return 0
+def render(role: Role, *, as_json: bool = False) -> str:
+    """The contract of ``role`` as printed by ``advtest spec`` (text, or JSON)."""
+    return json.dumps(contract(role), indent=2) + "\n" if as_json else _text(role)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -351,10 +342,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--markdown", action="store_true", help="the docs page, both roles")
     args = parser.parse_args(argv)
-    if args.markdown:
-        sys.stdout.write(markdown())
-        return 0
-    return spec_command(args.role, as_json=args.json)
+    sys.stdout.write(markdown() if args.markdown else render(args.role, as_json=args.json))
+    return 0
 
 
 if __name__ == "__main__":

@@ -12,12 +12,15 @@ committed ``reports/family`` from a clean checkout (the README's table is genera
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
-from advtest.harness.runner import RunSpec, execute, write_results
+from advtest.commands.study import print_summary
+from advtest.harness.runner import RunSpec, default_workers, execute, write_results
 from advtest.harness.study import command_line, condition_entry, provenance
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
+from advtest.report.build import write_reports
 
 #: The lot family (issue #13) and where its published table lives.
 FAMILY = Path("scenarios/family")
@@ -48,8 +51,6 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
         ValueError: no member, no victim, or ``out`` holds tracked files without ``publish``.
         DirtyTreeError: ``publish`` from a checkout with uncommitted changes.
     """
-    from advtest.report.build import write_reports
-
     if not victims:
         raise ValueError("advtest family needs at least one --victim")
     members = family_members(family)
@@ -83,3 +84,17 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
     results = write_results(out, conditions, provenance(command_line(), extra))
     write_reports(out, results, records)
     return results
+
+
+def from_args(args: argparse.Namespace) -> int:
+    """``advtest family [--victim V ...] [--publish]``."""
+    if args.publish and args.out is not None:
+        raise ValueError("--publish writes reports/family: drop --out")
+    results = family_command(
+        victims=args.victim or ["victim"], family=args.family, episodes=args.episodes,
+        seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
+        out=args.out, resume=args.resume, address=args.address,
+        progress=not args.no_progress, publish=args.publish)
+    print_summary(results, REPO_ROOT / PUBLISHED_FAMILY if args.publish
+                  else args.out or SCRATCH_FAMILY)
+    return 0

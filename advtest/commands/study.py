@@ -8,11 +8,26 @@ uncommitted changes, includes ``docs/study_notes.md`` and records the clean comm
 
 from __future__ import annotations
 
+import argparse
 import sys
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from advtest.harness.runner import RunSpec, execute, write_results
+from advtest.agents.policies import shipped_policy_path
+from advtest.attack import attack, parse_trained
+from advtest.fileio import check_regular
+from advtest.harness.records import EpisodeRecord
+from advtest.harness.runner import (
+    CHUNK,
+    RunSpec,
+    _init_worker,
+    default_workers,
+    execute,
+    out_lock,
+    play_chunk,
+    write_results,
+)
 from advtest.harness.study import (
     ABLATION_CONDITIONS,
     HARDENED_CONDITIONS,
@@ -22,7 +37,10 @@ from advtest.harness.study import (
     missing_policies,
     provenance,
 )
+from advtest.paths import resolve_scenario
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
+from advtest.report.build import write_reports
+from advtest.report.figures import trajectory_figure, write_svg
 
 #: Where ``advtest study`` writes by default (ignored by git).
 SCRATCH_STUDY = Path("runs/study")
@@ -35,9 +53,6 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
                 workers: int, backend: str, out: Path, resume: bool, address: str | None,
                 episode: int | None = None, progress: bool = True) -> dict[str, Any]:
     """``advtest run``: play, write episodes.jsonl, results.json, report.md and report.html."""
-    from advtest.paths import resolve_scenario
-    from advtest.report.build import write_reports
-
     # Keep what the user typed (a path, or a shipped stem): replay commands stay portable.
     resolve_scenario(scenario)
     scenario_path = scenario
@@ -56,22 +71,15 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
 
 def _replay(scenario_path: str, victim: str, adversary: str, seed: int, episode: int,
             out: Path) -> dict[str, Any]:
-    from dataclasses import asdict
-
-    from advtest.harness.runner import CHUNK, _init_worker, play_chunk
-
     spec = RunSpec(scenario_path, victim, adversary, episodes=(episode // CHUNK + 1) * CHUNK,
                    seed=seed)
     _init_worker(spec)
     records = play_chunk((episode // CHUNK) * CHUNK)
     record = next(r for r in records if r["episode"] == episode)
     out.mkdir(parents=True, exist_ok=True)
-    from advtest.harness.records import EpisodeRecord
 
     rec = EpisodeRecord.from_dict(record)
     (out / "replay.jsonl").write_text(rec.to_json() + "\n", encoding="utf-8")
-    from advtest.report.figures import trajectory_figure, write_svg
-
     write_svg(trajectory_figure(rec, f"episode {episode}: {rec.termination}"),
               out / f"replay_{episode}.svg")
     print(f"episode {episode} (seed {rec.seed}): {rec.termination}, victim hit "
@@ -106,8 +114,6 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
     Raises:
         ValueError: ``out`` holds tracked files and ``publish`` is not set.
     """
-    from advtest.report.build import write_reports
-
     if not publish:
         tracked = tracked_files_under(out)
         if tracked:
@@ -130,7 +136,6 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
               f"--out {m.path})", file=sys.stderr)
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
-    from advtest.agents.policies import shipped_policy_path
 
     plan = [(name, scenario, adversary, victim)
             for name, (scenario, adversary) in STUDY_CONDITIONS.items()]
@@ -193,3 +198,65 @@ def publish_command(*, episodes: int, seed: int, workers: int, backend: str,
                          backend=backend, out=root / PUBLISHED_STUDY, resume=resume,
                          address=address, progress=progress, notes=notes, publish=True,
                          extra_provenance={"git_commit": commit})
+
+
+def print_summary(results: dict, out: Path) -> None:
+    """One line per condition (the headline metrics), then the files written."""
+    for name, condition in results["conditions"].items():
+        m = condition["metrics"]
+        lo, hi = m["success_rate_ci95"]
+        # Keys of advtest.metric_registry (docs/metrics.md); CR_V is the paper's adversary-victim
+        # contact rate, "victim collisions" every collision of the victim (walls included).
+        print(f"{name:>14}: success {m['success_rate']:.1%} [{lo:.1%}, {hi:.1%}]  "
+              f"A_err {m['alignment_error_deg']:.2f} deg  N_rev {m['reverse_changes']:.2f}  "
+              f"CR_V {m['adversary_victim_contact_rate']:.1%}  "
+              f"victim collisions {m['victim_collision_rate']:.1%}  "
+              f"T_block {m['block_time_steps']:.2f}  ({condition['episodes']} episodes)")
+    print(f"wrote {out / 'results.json'}, {out / 'report.md'}, {out / 'report.html'}")
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """``advtest run SCENARIO ...``: ``trained:<reward>`` resolved, ``--out`` locked."""
+    adversary = args.adversary
+    reward = parse_trained(adversary)
+    if reward is not None:
+        # An adversary trained against this victim in this scenario (cached).
+        adversary = str(attack(args.scenario, args.victim, reward,
+                               progress=not args.no_progress).path)
+    with out_lock(args.out):  # reports included: a second run into --out fails at once
+        results = run_command(
+            args.scenario, victim=args.victim, adversary=adversary, episodes=args.episodes,
+            seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
+            out=args.out, resume=args.resume, address=args.address, episode=args.episode,
+            progress=not args.no_progress)
+    if args.episode is None:
+        print_summary(results, args.out)
+    return 0
+
+
+def study_from_args(args: argparse.Namespace) -> int:
+    """``advtest study ...``: 1 when the victim policy is missing."""
+    if args.notes is not None:
+        check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
+    with out_lock(args.out):
+        results = study_command(
+            victim=args.victim, episodes=args.episodes, seed=args.seed,
+            workers=args.workers or default_workers(), backend=args.backend, out=args.out,
+            resume=args.resume, address=args.address, progress=not args.no_progress,
+            notes=args.notes)
+    if results is None:
+        return 1
+    print_summary(results, args.out)
+    return 0
+
+
+def publish_from_args(args: argparse.Namespace) -> int:
+    """``advtest publish ...``: 1 when the victim policy is missing."""
+    results = publish_command(
+        episodes=args.episodes, seed=args.seed, workers=args.workers or default_workers(),
+        backend=args.backend, address=args.address, progress=not args.no_progress,
+        resume=args.resume)
+    if results is None:
+        return 1
+    print_summary(results, REPO_ROOT / PUBLISHED_STUDY)
+    return 0

@@ -7,12 +7,14 @@ trajectory, so that a report can be rebuilt and an episode redrawn from ``episod
 from __future__ import annotations
 
 import json
+import shlex
 from collections.abc import Iterable, Iterator
 from dataclasses import MISSING
 from pathlib import Path
 from types import UnionType
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
+from advtest.fileio import open_regular
 from advtest.records import (  # noqa: F401 - the contract lives on the ground floor
     ADVERSARY_PARTIES,
     OPTIONAL_FIELDS,
@@ -21,68 +23,28 @@ from advtest.records import (  # noqa: F401 - the contract lives on the ground f
     Termination,
 )
 
+# The scenario layout (pydantic) only when a record's layout is rebuilt: reading records (the
+# pytest plugin's gates, reports) stays light.
 
-class PoseDecimator:
-    """A stream of poses kept evenly spaced in bounded memory: at most ``max_poses + 1``.
 
-    Poses ``0, s, 2s, ...`` are kept with stride ``s`` (1 at first); whenever more than
-    ``max_poses`` are held, every other one is dropped and ``s`` doubles. The final pose is
-    always returned. An episode of ``n <= max_poses`` poses keeps them all; a longer one keeps
-    between ``max_poses / 2`` and ``max_poses + 1`` of them, ``stride`` apart in time. Meant
-    for ``Match`` (which today keeps every pose of an episode until it ends).
-
-    >>> d = PoseDecimator(max_poses=4)
-    >>> for i in range(10):
-    ...     d.append([float(i), 0.0, 0.0])
-    >>> [p[0] for p in d.poses()], d.stride
-    ([0.0, 4.0, 8.0, 9.0], 4)
-    """
-
-    def __init__(self, max_poses: int = 300) -> None:
-        if max_poses < 2:
-            raise ValueError(f"max_poses must be >= 2, got {max_poses}")
-        self.max_poses = max_poses
-        self.stride = 1
-        self.count = 0
-        self._kept: list[Any] = []
-        self._last: Any = None
-
-    def append(self, pose: Any) -> None:
-        """Add the next pose of the stream."""
-        if self.count % self.stride == 0:
-            self._kept.append(pose)
-            if len(self._kept) > self.max_poses:
-                del self._kept[1::2]
-                self.stride *= 2
-        self._last = pose
-        self.count += 1
-
-    def poses(self) -> list[Any]:
-        """The kept poses, in order, the final one included."""
-        kept = list(self._kept)
-        if self.count and (self.count - 1) % self.stride:
-            kept.append(self._last)
-        return kept
+def run_command_line(scenario: str, *, victim: str, adversary: str, seed: int,
+                     episodes: int | None = None, episode: int | None = None) -> str:
+    """The ``advtest run`` command line of a run (``episodes``), or of one of its episodes."""
+    words = ["advtest run", shlex.quote(scenario), "--victim", shlex.quote(victim),
+             "--adversary", shlex.quote(adversary)]
+    if episodes is not None:
+        words += ["--episodes", str(episodes)]
+    words += ["--seed", str(seed)]
+    if episode is not None:
+        words += ["--episode", str(episode)]
+    return " ".join(words)
 
 
 def replay_command(record: EpisodeRecord) -> str:
     """The exact ``advtest run`` command that replays this one episode."""
-    import shlex
-
-    return " ".join(
-        [
-            "advtest run",
-            shlex.quote(record.scenario_path),
-            "--victim",
-            shlex.quote(record.victim),
-            "--adversary",
-            shlex.quote(record.adversary),
-            "--seed",
-            str(record.run_seed),
-            "--episode",
-            str(record.episode),
-        ]
-    )
+    return run_command_line(record.scenario_path, victim=record.victim,
+                            adversary=record.adversary, seed=record.run_seed,
+                            episode=record.episode)
 
 
 def write_records(path: Path, records: Iterable[EpisodeRecord]) -> None:
@@ -114,8 +76,6 @@ def iter_records(path: Path) -> Iterator[EpisodeRecord]:
     (unknown keys are allowed, for forward compatibility), else ``RecordError`` names the file
     and the line.
     """
-    from advtest.fileio import open_regular
-
     with open_regular(path) as raw:
         for number, line_bytes in enumerate(raw, start=1):
             if not line_bytes.endswith(b"\n"):
