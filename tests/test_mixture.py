@@ -85,3 +85,14 @@ def test_attack_family_member_puts_an_adversary_next_to_the_target(path: Path) -
 def test_attack_family_covers_the_family_but_its_end_slots():
     family = {p.name for p in ATTACK_FAMILY[0].parents[1].joinpath("family").glob("*.yaml")}
     assert {p.name for p in ATTACK_FAMILY} == family - {"end_slots.yaml"}
+
+
+def test_a_scenario_folder_is_the_mixture_of_its_files(tmp_path):
+    from advtest.envs.scenarios import layout_factory
+
+    factory, label = layout_factory("scenarios/attack_family")
+    assert isinstance(factory, ScenarioMixture) and len(factory.specs) == 7
+    assert label.startswith("mixture(attack_east_start,")
+    assert factory(5).scenario == factory.specs[factory.member(5)].name
+    with pytest.raises(ValueError, match="holds no"):
+        layout_factory(tmp_path)

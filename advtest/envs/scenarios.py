@@ -19,7 +19,17 @@ ScenarioLike = str | Path | ScenarioSpec | LayoutFactory
 
 
 def layout_factory(scenario: ScenarioLike) -> tuple[LayoutFactory, str]:
-    """A ``seed -> Layout`` function and a label for a scenario path, spec or factory."""
+    """A ``seed -> Layout`` function and a label for a scenario path, spec or factory.
+
+    A folder is the mixture of its ``*.yaml`` scenarios (``ScenarioMixture``): training over a
+    family is ``--scenario scenarios/attack_family``.
+    """
+    if isinstance(scenario, (str, Path)) and Path(scenario).is_dir():
+        members = sorted(Path(scenario).glob("*.yaml"))
+        if not members:
+            raise ValueError(f"scenario folder {scenario} holds no *.yaml file")
+        mixture = ScenarioMixture(members)
+        return mixture, mixture.__name__
     if isinstance(scenario, (str, Path)):
         scenario = load_scenario(resolve_scenario(scenario))
     if isinstance(scenario, ScenarioSpec):
