@@ -43,19 +43,24 @@ def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> 
     p.add_argument("--victim", default="victim",
                    help="victim: shipped kind (victim, hardened), scripted, a .zip, an .onnx, "
                         "or package.module:factory (default: policies/victim.zip)")
+    _add_play_options(p, "episodes per condition", episodes)
+    p.add_argument("--out", type=Path, default=Path(out), help=f"output folder (default {out})")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_trust_option(p)
+
+
+def _add_play_options(p: argparse.ArgumentParser, what: str, episodes: int = 1000) -> None:
+    """--episodes, --seed, --workers, --backend, --address."""
     p.add_argument("--episodes", type=_positive, default=episodes,
-                   help=f"episodes per condition (default {episodes})")
+                   help=f"{what} (default {episodes})")
     p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
     p.add_argument("--workers", type=_positive, default=None,
                    help="worker processes (default: the core count)")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local worker processes or a Ray cluster (default local)")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
-    p.add_argument("--out", type=Path, default=Path(out), help=f"output folder (default {out})")
-    p.add_argument("--resume", action="store_true",
-                   help="continue an interrupted run in --out")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    _add_trust_option(p)
 
 
 def _add_trust_option(p: argparse.ArgumentParser) -> None:
@@ -99,14 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("publish", help="the study into the committed reports/study, with "
                                        "docs/study_notes.md (needs a clean git tree)")
-    p.add_argument("--episodes", type=_positive, default=1000,
-                   help="episodes per condition (default 1000)")
-    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
-    p.add_argument("--workers", type=_positive, default=None,
-                   help="worker processes (default: the core count)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="local worker processes or a Ray cluster (default local)")
-    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    _add_play_options(p, "episodes per condition")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted publish run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -116,14 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="victim (as for run); repeat for several (default: policies/victim.zip)")
     p.add_argument("--family", type=Path, default=Path("scenarios/family"),
                    help="folder of scenario files (default scenarios/family)")
-    p.add_argument("--episodes", type=_positive, default=1000,
-                   help="episodes per member and victim (default 1000)")
-    p.add_argument("--seed", type=_non_negative, default=0, help="run seed (default 0)")
-    p.add_argument("--workers", type=_positive, default=None,
-                   help="worker processes (default: the core count)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="local worker processes or a Ray cluster (default local)")
-    p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    _add_play_options(p, "episodes per member and victim")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default runs/family; not with --publish)")
     p.add_argument("--publish", action="store_true",
