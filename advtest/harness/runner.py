@@ -228,14 +228,21 @@ def play_cases(cases: Sequence[tuple[RunSpec, Any, int]],
     play fixed specs held in memory. Returns records as dicts, in the order of ``cases``.
     """
     from advtest.harness.lockstep import play_lockstep
-    seeds = {k: episode_seed(spec.seed, i) for k, (spec, _, i) in enumerate(cases)}
 
-    def bounded(k: int) -> tuple[int, Any]:
-        layout = sample_layout(cases[k][1], seeds[k])
+    # The lockstep key of a case (what a ``predict_for(keys)`` adversary sees) is its episode
+    # index when the indices are distinct (a run's chunk), else its position in ``cases``.
+    indices = [i for _, _, i in cases]
+    keys = indices if len(set(indices)) == len(indices) else list(range(len(cases)))
+    position = {key: k for k, key in enumerate(keys)}
+    seeds = {key: episode_seed(spec.seed, i) for key, (spec, _, i) in zip(keys, cases,
+                                                                            strict=True)}
+
+    def bounded(key: int) -> tuple[int, Any]:
+        layout = sample_layout(cases[position[key]][1], seeds[key])
         check_episode_steps(layout.episode.max_steps)
-        return k, layout
+        return key, layout
 
-    jobs = (bounded(k) for k in range(len(cases)))
+    jobs = (bounded(key) for key in keys)
     rngs: dict[int, np.random.Generator] = {}
     adversary = policies.adversary
     if isinstance(adversary, EpisodeRandom):
@@ -256,9 +263,9 @@ def play_cases(cases: Sequence[tuple[RunSpec, Any, int]],
                 if guard is not None and guard.error and described.startswith(guard.who):
                     match.fault_description = guard.error
                     break
-        spec, scenario, index = cases[finished.key]
-        records[finished.key] = record_from_match(match, index, seeds[finished.key],
-                                                  spec, scenario.sha256 or "")
+        spec, scenario, index = cases[position[finished.key]]
+        records[position[finished.key]] = record_from_match(match, index, seeds[finished.key],
+                                                            spec, scenario.sha256 or "")
     return [asdict(records[k]) for k in sorted(records)]
 
 
