@@ -1,9 +1,12 @@
 # Victim v2: imitation of the planning teacher (advtest/agents/planner.py, hybrid A* with
 # Reeds-Shepp shots; privileged: it sees the whole lot) over the whole lot family and the
-# shipped scenarios, with DART-style action noise on the teacher-driven demonstrations and DAgger
-# rounds (the student drives, the teacher labels every state it visits). No PPO fine-tuning: the
-# shipped weights are the imitation ones, and the manifest says so. The RL victim trained with
-# PPO from these weights is configs/victim_rl.yaml.
+# shipped scenarios: behaviour cloning on teacher-driven demonstrations with DART-style action
+# noise (noisy actions executed, clean teacher actions as labels), 300 per scenario. No DAgger
+# round: one round of 1200 student-driven episodes labelled by this teacher took the mean
+# success over the scenarios from 0.763 to 0.402 (the teacher replans from the student's
+# states, and its labels there disagree with its demonstrations; docs/study_notes.md). No PPO
+# fine-tuning: the shipped weights are the imitation ones, and the manifest says so. The RL
+# victim trained with PPO from these weights is configs/victim_rl.yaml.
 # `advtest train victim --config configs/victim.yaml --out policies/victim.zip`
 seed: 7
 scenarios:
@@ -19,10 +22,9 @@ net_arch: [256, 256]
 bc:
   demo_episodes: 3600         # teacher drives with noisy execution, clean labels (300 per scenario)
   action_noise: [0.15, 0.15, 0.25, 0.0]   # std of noise on throttle, brake, steer, reverse
-  dagger_rounds: 2
-  dagger_episodes: 1200       # per round, driven by the current student, labelled by the teacher
-  epochs: 20
-  dagger_epochs: 10
+  dagger_rounds: 0
+  dagger_episodes: 0
+  epochs: 25
   batch_size: 512
   learning_rate: 0.001
   value_epochs: 5
@@ -39,6 +41,6 @@ ppo:
   log_std_init: -1.6
   checkpoint_every: 50000
 eval:
-  episodes: 50                # per scenario, after every round
+  episodes: 50                # per scenario, after the fit
   every: 100000
-  final_episodes: 200         # per scenario; the README's table is `advtest run`, 1000 each
+  final_episodes: 100         # per scenario; the README's table is `advtest family`, 1000 each

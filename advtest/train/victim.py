@@ -555,13 +555,16 @@ def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None,
         teacher = {"planner": "the planning teacher (hybrid A* + Reeds-Shepp)",
                    "cautious": "the cautious teacher"}.get(
                        (cfg.get("teacher") or {}).get("kind", "scripted"), "the scripted parker")
-        training = ("imitation (BC + DAgger) then PPO fine-tuning" if ppo_steps else
-                    "imitation (BC + DAgger), no PPO fine-tuning"
+        kind = "BC + DAgger" if int(bc["dagger_rounds"]) else "BC"
+        training = (f"imitation ({kind}) then PPO fine-tuning" if ppo_steps else
+                    f"imitation ({kind}), no PPO fine-tuning"
                     if int(cfg["ppo"]["total_timesteps"]) == 0 else
-                    "imitation (BC + DAgger); PPO fine-tuning did not improve it")
+                    f"imitation ({kind}); PPO fine-tuning did not improve it")
+        rounds = int(bc["dagger_rounds"])
         method["imitation"] = (f"behaviour cloning on {bc['demo_episodes']} noisy "
-                               f"demonstrations of {teacher}, then {bc['dagger_rounds']} DAgger "
-                               f"rounds of {bc['dagger_episodes']} episodes")
+                               f"demonstrations of {teacher}, " + (
+                                   f"then {rounds} DAgger rounds of {bc['dagger_episodes']} "
+                                   "episodes" if rounds else "no DAgger round"))
     method.update({
         "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
         "ppo_steps_in_kept_weights": ppo_steps,
