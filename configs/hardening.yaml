@@ -5,8 +5,9 @@
 # fitted to all data so far after every round. The best round (nominal success >= the floor) is
 # kept. The student starts from victim v2 (itself an imitation of this teacher, so round 0 adds
 # the adversarial situations to what it already imitates). The planning teacher costs about
-# 2-4 s of planning per episode near adversaries, so the budget is 400 teacher-driven and
-# 3 x 200 student-driven episodes. PPO fine-tuning did not work here (configs/hardening_ppo.yaml,
+# 2-4 s of planning per episode near adversaries, so the budget is 600 teacher-driven and
+# 1 x 200 student-driven episodes (one student-driven round: on the family, a DAgger round from
+# this teacher lowered victim v2's success, configs/victim.yaml; the best round is kept). PPO fine-tuning did not work here (configs/hardening_ppo.yaml,
 # docs/study_notes.md).
 # advtest train victim --init policies/victim.zip --against safe,zero-sum,random,scripted-exit,none --out policies/victim_hardened.zip
 method: dagger
@@ -20,9 +21,9 @@ adversary_config: configs/adversary_harden_round.yaml
 torch_threads: 2
 teacher: {kind: planner}     # the planning teacher (advtest/agents/planner.py, docs/teacher.md)
 dagger:
-  demo_episodes: 400          # round 0: teacher drives, spread over the conditions
+  demo_episodes: 600          # round 0: teacher drives, spread over the conditions
   action_noise: [0.15, 0.15, 0.25, 0.0]
-  rounds: 3                   # student-driven rounds after round 0
+  rounds: 1                   # student-driven rounds after round 0
   episodes: 200
   epochs: 10
   batch_size: 512
