@@ -202,6 +202,27 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trust_option(p)
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
+    p = sub.add_parser("search-bench", help="compare corner-case search methods (random, "
+                                            "falsify, CMA-ES, cross-entropy, learned "
+                                            "adversaries) on one scenario and budget")
+    p.add_argument("scenario", nargs="?", default="adjacent_exit",
+                   help="scenario file or shipped stem (default adjacent_exit)")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--adversary", default="none",
+                   help="adversary of the search methods (default none)")
+    p.add_argument("--budget", type=_positive, default=300,
+                   help="simulated episodes per method and seed (default 300)")
+    p.add_argument("--seeds", type=_positive, default=3, help="seeds 0..R-1 (default 3)")
+    p.add_argument("--methods", default=None,
+                   help="comma list of random, falsify, cma-es, cross-entropy, zero-sum, safe "
+                        "(default all)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default runs/search; not with --publish)")
+    p.add_argument("--publish", action="store_true",
+                   help="write the committed reports/search (needs a clean git tree)")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    _add_trust_option(p)
+
     p = sub.add_parser("harden", help="rounds of: train an adversary, fine-tune the victim")
     p.add_argument("--rounds", type=_positive, default=2)
     p.add_argument("--victim", type=Path, default=Path("policies/victim.zip"))
@@ -367,6 +388,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
                                 episodes=args.episodes, seed=args.seed, method=args.method,
                                 out=args.out, stages=args.stages, defensive=args.defensive)
+    if args.command == "search-bench":
+        from advtest.commands import search_bench
+
+        return search_bench.from_args(args)
     if args.command == "spec":
         from advtest.commands import spec
 

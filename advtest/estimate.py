@@ -393,6 +393,8 @@ class ScenarioEvaluator:
 
     Attributes:
         episodes: Every played episode's row of ``episodes.jsonl`` (without its weight).
+        records: Every played episode's record, in play order (``advtest search-bench`` reads
+            their realism fields).
     """
 
     def __init__(self, spec: Any, parameters: Sequence[FreeParameter], *, victim: str,
@@ -406,6 +408,7 @@ class ScenarioEvaluator:
         self.seed = seed
         self.player = FixedEpisodes(victim=victim, adversary=adversary, label="<estimate>")
         self.episodes: list[dict[str, Any]] = []
+        self.records: list[Any] = []
 
     def __call__(self, x: np.ndarray, stage: int) -> tuple[np.ndarray, np.ndarray]:
         """Play the rows of ``x``: failure scores and failures."""
@@ -437,6 +440,7 @@ class ScenarioEvaluator:
             cases.append((fixed, run_seed))
             rows.append({p.name: v for p, v in zip(self.parameters, values, strict=True)})
         records = self.player.play_many(cases)
+        self.records.extend(records)
         scores, failed = [], []
         for (fixed, run_seed), values, record in zip(cases, rows, records, strict=True):
             score = failure_score(record, position_tol_m=fixed.success.position,

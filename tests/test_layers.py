@@ -31,7 +31,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("advtest.report",),
     ("advtest.train",),
     # Top floor: command bodies and entry points.
-    ("advtest.strategies", "advtest.falsify", "advtest.estimate", "advtest.commands",
+    ("advtest.strategies", "advtest.falsify", "advtest.estimate", "advtest.search_bench",
+     "advtest.commands",
      "advtest.attack", "advtest.pytest_plugin", "advtest.cli"),
 )
 

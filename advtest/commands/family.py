@@ -41,6 +41,32 @@ def condition_name(member: str, victim: str, first: bool) -> str:
     return member if first else f"{member} [{Path(victim).stem}]"
 
 
+def output_folder(command: str, *, publish: bool, out: Path | None, published: Path,
+                  scratch: Path) -> tuple[Path, str | None]:
+    """Where a command with ``--publish`` writes, made: ``(folder, published commit or None)``.
+
+    ``publish`` writes the committed ``published`` folder of a clean checkout; otherwise ``out``
+    (default ``scratch``), which must hold no file git tracks.
+
+    Raises:
+        DirtyTreeError: ``publish`` from a checkout with uncommitted changes.
+        ValueError: ``out`` holds tracked files.
+    """
+    commit = None
+    if publish:
+        commit = clean_commit(f"{command} --publish", REPO_ROOT)
+        out = REPO_ROOT / published
+    else:
+        out = out or scratch
+        tracked = tracked_files_under(out)
+        if tracked:
+            raise ValueError(f"{command} does not write over files git tracks ({out} holds "
+                             f"{len(tracked)}, e.g. {tracked[0]}); use --publish for "
+                             f"{published}, or another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    return out, commit
+
+
 def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, seed: int,
                    workers: int, backend: str, out: Path | None, resume: bool,
                    address: str | None, progress: bool = True,
@@ -56,18 +82,10 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
     members = family_members(family)
     extra: dict[str, Any] = {"backend": backend, "workers": workers,
                              "family": str(family), "victims": list(victims)}
-    if publish:
-        commit = clean_commit("advtest family --publish", REPO_ROOT)
-        out = REPO_ROOT / PUBLISHED_FAMILY
+    out, commit = output_folder("advtest family", publish=publish, out=out,
+                                published=PUBLISHED_FAMILY, scratch=SCRATCH_FAMILY)
+    if commit is not None:
         extra["git_commit"] = commit
-    else:
-        out = out or SCRATCH_FAMILY
-        tracked = tracked_files_under(out)
-        if tracked:
-            raise ValueError(f"advtest family does not write over files git tracks ({out} "
-                             f"holds {len(tracked)}, e.g. {tracked[0]}); use --publish for "
-                             f"{PUBLISHED_FAMILY}, or another --out")
-    out.mkdir(parents=True, exist_ok=True)
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
     for k, victim in enumerate(victims):
