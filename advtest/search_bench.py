@@ -352,6 +352,11 @@ def benchmark(spec: ScenarioSpec, path: str, *, victim: str, adversary: str, bud
     A method that cannot run here (``cma`` not installed) is listed under ``skipped`` with why.
     """
     out: dict[str, Any] = {"methods": {}, "skipped": {}}
+    # One untimed episode per adversary first: the lazy imports (torch, SB3, gymnasium) would
+    # otherwise be charged to the first method's CPU time.
+    for kind in dict.fromkeys(adversary if m in SEARCH_METHODS else m for m in methods
+                              if m in METHODS):
+        search_random(spec, path, victim=victim, adversary=kind, budget=1, seed=0)
     for method in methods:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
@@ -396,7 +401,8 @@ def report_markdown(results: dict[str, Any]) -> str:
         f"cost includes their training: `env_steps` of policies/MANIFEST.yaml (with the "
         f"policy it was initialised from) over the mean episode length of its episodes here, "
         f"and its training wall time as CPU time.", "",
-        "| method | " + " | ".join(label for _, label in SUMMARISED) + " | modes found (all seeds) |",
+        "| method | " + " | ".join(label for _, label in SUMMARISED)
+        + " | modes found (all seeds) |",
         "|" + "---|" * (len(SUMMARISED) + 2),
     ]
     digits = {"cost_episodes": 0, "distinct_modes": 1, "distinct_causes": 1,

@@ -1,5 +1,7 @@
-"""``advtest search-bench``: random sampling, falsify, CMA-ES, cross-entropy and the learned
-adversaries on one scenario, victim and budget of episodes (the engine: :mod:`advtest.search_bench`).
+"""``advtest search-bench``: corner-case search methods on one scenario, victim and budget.
+
+Random sampling, falsify, CMA-ES, cross-entropy and the learned adversaries; the engine is
+:mod:`advtest.search_bench`.
 
 Writes ``OUT/results.json`` (setup, provenance, per-seed figures and their summaries across
 seeds), ``OUT/report.md`` (the table) and ``OUT/failure_rates.svg``. ``--publish`` writes the
