@@ -326,7 +326,7 @@ SUMMARISED: tuple[tuple[str, str], ...] = (
     ("failures_per_cpu_minute", "failures / CPU-minute"),
     ("distinct_modes", "distinct failure modes"),
     ("distinct_causes", "distinct causes"),
-    ("first_failure_episode", "first failure (episode)"),
+    ("first_failure_episode", "first failure (episode; seeds that found one)"),
     ("env_collision_share", "failures with adversary wall/parked-car contact"),
     ("impact_speed_mean_m_s", "victim impact speed (m/s)"),
 )

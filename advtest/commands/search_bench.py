@@ -18,6 +18,7 @@ from typing import Any
 
 from advtest.commands.family import output_folder
 from advtest.harness.study import command_line, provenance
+from advtest.provenance import REPO_ROOT
 from advtest.search_bench import METHODS, benchmark, rate_plot, report_markdown
 
 PUBLISHED_SEARCH = Path("reports/search")
@@ -58,7 +59,11 @@ def search_bench_command(*, scenario: str = DEFAULT_SCENARIO, victim: str = "vic
                                          "plays every episode (no worker processes)"}
     if commit is not None:
         extra["git_commit"] = commit
-    results = {"setup": {"scenario": str(path), "scenario_name": spec.name,
+    try:  # the published report names the scenario as in the checkout
+        shown = str(Path(path).resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        shown = str(path)
+    results = {"setup": {"scenario": shown, "scenario_name": spec.name,
                          "scenario_sha256": spec.sha256, "victim": victim,
                          "adversary": adversary, "budget": budget, "seeds": seeds,
                          "methods": methods},
