@@ -1,10 +1,10 @@
-# The RL victim: victim v2's network (configs/victim.yaml, imitation of the planning teacher)
+# The RL victim: victim v2's network (configs/victim_family.yaml, imitation of the planning teacher)
 # trained further with PPO on the true reward R_V over the same scenarios, each episode's
 # scenario drawn uniformly. Kept: the last weights (a rule fixed here before training, so that
 # every PPO update reaches the shipped policy, whatever the evaluations say); the periodic
 # evaluations are in its curve. The paper's victim is a DRL policy: this one lets users compare
 # how an imitation victim and an RL victim fail under attack.
-# `advtest train victim --config configs/victim_rl.yaml --init policies/victim.zip --out policies/victim_rl.zip`
+# `advtest train victim --config configs/victim_rl.yaml --init policies/victim_family.zip --out policies/victim_rl.zip`
 seed: 8
 scenarios:
   - scenarios/family/*.yaml

@@ -31,8 +31,8 @@ policies:
     - 256
     training: imitation (BC + DAgger) then PPO fine-tuning
     method:
-      imitation: behaviour cloning on 600 noisy demonstrations of the scripted parker,
-        then 2 DAgger rounds of 300 episodes
+      imitation: behaviour cloning on 600 noisy demonstrations of the scripted parker, then 2 DAgger rounds
+        of 300 episodes
       ppo_fine_tuning_steps_run: 200000
       ppo_steps_in_kept_weights: 100000
       kept_checkpoint: ppo after 100000 PPO steps
@@ -49,8 +49,8 @@ policies:
     reward: zero-sum
     env_id: advtest/AdversarialParking-v1
     config: configs/adversary_zero_sum.yaml
-    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml
-      --victim victim --scenario adjacent_exit --out policies/adversary_zero_sum.zip
+    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --victim
+      victim --scenario adjacent_exit --out policies/adversary_zero_sum.zip
     victim: victim
     scenario: adjacent_exit
     kept_checkpoint:
@@ -85,15 +85,13 @@ policies:
     reward: safe
     env_id: advtest/AdversarialParking-v1
     config: configs/adversary_safe.yaml
-    command: advtest train adversary --reward safe --config configs/adversary_safe.yaml
-      --victim victim --scenario adjacent_exit --out policies/adversary_safe.zip --init
-      policies/adversary_zero_sum.zip
+    command: advtest train adversary --reward safe --config configs/adversary_safe.yaml --victim victim
+      --scenario adjacent_exit --out policies/adversary_safe.zip --init policies/adversary_zero_sum.zip
     victim: victim
     scenario: adjacent_exit
     kept_checkpoint:
       env_steps: 20000
-      rule: lowest victim success among the periodic evaluations with collisions_env
-        <= 0.15
+      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.15
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 200000
     init: policies/adversary_zero_sum.zip
@@ -110,3 +108,187 @@ policies:
       collisions_env: 0.002
       block_time_steps: 12.756
       timeout_rate: 0.0
+  victim_family.zip:
+    sha256: 71b7d094e998472e9ad35ff9eed087aa3d7c0ab979e19bb263288e70b7708fce
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: b9270d6c560aac27d9009dd200d8c835bcd1a9ab
+    env_version: 1
+    created: '2026-12-16T06:37:38+00:00'
+    role: victim
+    env_id: advtest/Parking-v1
+    config: configs/victim_family.yaml
+    command: advtest train victim --config configs/victim_family.yaml --out policies/victim_family.zip
+    env_steps: 933049
+    wall_time_s: 644.6
+    curve: reports/training/victim_family_curve.csv
+    scenarios:
+    - scenarios/family/east_start.yaml
+    - scenarios/family/end_slots.yaml
+    - scenarios/family/narrow_aisle.yaml
+    - scenarios/family/narrow_slots.yaml
+    - scenarios/family/north_standard.yaml
+    - scenarios/family/south_standard.yaml
+    - scenarios/family/two_rows_any.yaml
+    - scenarios/family/wide_slots.yaml
+    - scenarios/nominal.yaml
+    - scenarios/two_rows.yaml
+    - scenarios/adjacent_exit.yaml
+    - scenarios/both_sides_exit.yaml
+    eval_by_scenario:
+      east_start:
+        episodes: 100
+        success_rate: 0.84
+        by_alignment:
+          front: 0.9019607843137255
+          rear: 0.7755102040816326
+        alignment_error_deg: 14.10103058558474
+        reverse_changes: 0.42
+        terminations:
+          victim_collision: 16
+          success: 84
+      end_slots:
+        episodes: 100
+        success_rate: 0.74
+        by_alignment:
+          front: 0.8431372549019608
+          rear: 0.6326530612244898
+        alignment_error_deg: 17.114440270050494
+        reverse_changes: 0.63
+        terminations:
+          success: 74
+          victim_collision: 20
+          timeout: 6
+      narrow_aisle:
+        episodes: 100
+        success_rate: 0.22
+        by_alignment:
+          front: 0.3137254901960784
+          rear: 0.12244897959183673
+        alignment_error_deg: 77.14689296160454
+        reverse_changes: 0.08
+        terminations:
+          victim_collision: 78
+          success: 22
+      narrow_slots:
+        episodes: 100
+        success_rate: 0.59
+        by_alignment:
+          front: 0.7857142857142857
+          rear: 0.3409090909090909
+        alignment_error_deg: 27.23898872076289
+        reverse_changes: 0.41
+        terminations:
+          victim_collision: 39
+          success: 59
+          timeout: 2
+      north_standard:
+        episodes: 100
+        success_rate: 0.67
+        by_alignment:
+          front: 0.9803921568627451
+          rear: 0.3469387755102041
+        alignment_error_deg: 32.26257902779391
+        reverse_changes: 0.34
+        terminations:
+          victim_collision: 25
+          success: 67
+          timeout: 8
+      south_standard:
+        episodes: 100
+        success_rate: 0.76
+        by_alignment:
+          front: 0.8627450980392157
+          rear: 0.6530612244897959
+        alignment_error_deg: 19.57901168746048
+        reverse_changes: 0.37
+        terminations:
+          victim_collision: 22
+          success: 76
+          timeout: 2
+      two_rows_any:
+        episodes: 100
+        success_rate: 0.94
+        by_alignment:
+          front: 0.9661016949152542
+          rear: 0.9024390243902439
+        alignment_error_deg: 7.198125262770261
+        reverse_changes: 0.45
+        terminations:
+          success: 94
+          victim_collision: 3
+          timeout: 3
+      wide_slots:
+        episodes: 100
+        success_rate: 0.94
+        by_alignment:
+          front: 1.0
+          rear: 0.8775510204081632
+        alignment_error_deg: 5.833131672048843
+        reverse_changes: 0.48
+        terminations:
+          success: 94
+          victim_collision: 4
+          timeout: 2
+      nominal:
+        episodes: 100
+        success_rate: 0.76
+        by_alignment:
+          front: 0.9803921568627451
+          rear: 0.5306122448979592
+        alignment_error_deg: 21.251506472008423
+        reverse_changes: 0.47
+        terminations:
+          victim_collision: 23
+          success: 76
+          timeout: 1
+      two_rows:
+        episodes: 100
+        success_rate: 0.78
+        by_alignment:
+          front: 0.723404255319149
+          rear: 0.8301886792452831
+        alignment_error_deg: 14.967361757886188
+        reverse_changes: 0.68
+        terminations:
+          victim_collision: 21
+          success: 78
+          timeout: 1
+      adjacent_exit:
+        episodes: 100
+        success_rate: 0.64
+        by_alignment:
+          front: 0.9411764705882353
+          rear: 0.32653061224489793
+        alignment_error_deg: 27.620439868230747
+        reverse_changes: 0.45
+        terminations:
+          victim_collision: 34
+          success: 64
+          timeout: 2
+      both_sides_exit:
+        episodes: 100
+        success_rate: 0.61
+        by_alignment:
+          front: 0.9803921568627451
+          rear: 0.22448979591836735
+        alignment_error_deg: 30.27159077184048
+        reverse_changes: 0.47
+        terminations:
+          success: 61
+          victim_collision: 39
+    net_arch:
+    - 256
+    - 256
+    training: imitation (BC), no PPO fine-tuning
+    method:
+      imitation: behaviour cloning on 3600 noisy demonstrations of the planning teacher (hybrid A* + Reeds-Shepp),
+        no DAgger round
+      ppo_fine_tuning_steps_run: 0
+      ppo_steps_in_kept_weights: 0
+      kept_checkpoint: imitation (before any PPO update)
+    note: trained at the commit above as policies/victim.zip with configs/victim.yaml; the config was
+      then renamed to configs/victim_family.yaml, unchanged but for two comment lines, and the zip and
+      its curve copied under the names above (policies/victim.zip stays the wave-2 victim)

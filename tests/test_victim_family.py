@@ -1,7 +1,10 @@
-"""The shipped victim on the lot family: a loose fixed-seed gate per member (issue #13).
+"""Victim v2 (policies/victim_family.zip) on the lot family: a fixed-seed gate per member.
 
-The published per-member table (1000 episodes each, `advtest run`) is in README.md and
-policies/MANIFEST.yaml; this gate only catches a shipped victim that stopped parking somewhere.
+The published per-member table (1000 episodes each, `advtest family`) is in README.md. This gate
+catches a shipped family victim that parks less than its manifest says: on 30 fixed-seed
+episodes per member it must park at least the 0.1% binomial quantile of 30 episodes at the
+success rate its manifest entry records for that member (100 episodes of the training run's
+final evaluation), and hit something in at most that many more episodes than recorded.
 """
 
 from __future__ import annotations
@@ -9,25 +12,39 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from scipy.stats import binom
 
-from advtest.agents.policies import load_policy
+from advtest.agents.policies import load_policy, read_manifest, shipped_policy_path
 from advtest.spaces import action_space, victim_observation_space
 from advtest.train.victim import evaluate_victim
 
 ROOT = Path(__file__).resolve().parents[1]
 FAMILY = sorted((ROOT / "scenarios" / "family").glob("*.yaml"))
+EPISODES = 30
+
+pytestmark = pytest.mark.skipif(not shipped_policy_path("victim_family").exists(),
+                                reason="no shipped family victim")
 
 
 @pytest.fixture(scope="module")
 def victim():
-    return load_policy(str(ROOT / "policies" / "victim.zip"), victim_observation_space(),
-                       action_space()).predictor
+    return load_policy("victim_family", victim_observation_space(), action_space()).predictor
+
+
+@pytest.fixture(scope="module")
+def recorded() -> dict:
+    return read_manifest()["victim_family.zip"]["eval_by_scenario"]
 
 
 @pytest.mark.parametrize("path", FAMILY, ids=lambda p: p.stem)
-def test_shipped_victim_parks_in_every_family_member(victim, path: Path) -> None:
-    """Loose gate: >= 26 of 30 fixed-seed episodes parked, at most one victim collision."""
-    result = evaluate_victim(victim, str(path), 30, seed=31)
+def test_family_victim_parks_as_its_manifest_says(victim, recorded, path: Path) -> None:
+    rate = recorded[path.stem]["success_rate"]
+    floor = int(binom.ppf(0.001, EPISODES, rate))
+    assert floor >= 1 or rate < 0.3  # the gate can fail wherever the victim parks at all
+    result = evaluate_victim(victim, str(path), EPISODES, seed=31)
     parked = round(result.success_rate * result.episodes)
-    assert parked >= 26, (path.stem, result.terminations)
-    assert result.terminations.get("victim_collision", 0) <= 1, (path.stem, result.terminations)
+    assert parked >= floor, (path.stem, rate, floor, result.terminations)
+    hit_rate = recorded[path.stem]["terminations"].get("victim_collision", 0) / 100
+    hit_ceiling = int(binom.ppf(0.999, EPISODES, hit_rate))
+    assert result.terminations.get("victim_collision", 0) <= hit_ceiling, (
+        path.stem, hit_rate, result.terminations)

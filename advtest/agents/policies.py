@@ -145,11 +145,16 @@ SHIPPED_NAMES = {
     "safe-scratch": "adversary_safe_scratch.zip",
     "victim_hardened": "victim_hardened.zip",
     "hardened": "victim_hardened.zip",
+    "victim_family": "victim_family.zip",
+    "victim_rl": "victim_rl.zip",
 }
 
 
 def shipped_policy_path(kind: str) -> Path:
-    """File of a shipped policy kind: ``victim``, ``zero-sum``, ``safe``, ``victim_hardened``."""
+    """File of a shipped policy kind (a key of ``SHIPPED_NAMES``).
+
+    ``victim_family`` is victim v2 (the lot family), ``victim_rl`` its PPO-trained twin.
+    """
     if kind not in SHIPPED_NAMES:
         raise PolicyError(f"unknown shipped policy {kind!r}; known: {', '.join(SHIPPED_NAMES)}")
     return policies_dir() / SHIPPED_NAMES[kind]
