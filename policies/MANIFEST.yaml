@@ -292,3 +292,175 @@ policies:
     note: trained at the commit above as policies/victim.zip with configs/victim.yaml; the config was
       then renamed to configs/victim_family.yaml, unchanged but for two comment lines, and the zip and
       its curve copied under the names above (policies/victim.zip stays the wave-2 victim)
+  victim_rl.zip:
+    sha256: ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: 45e0320a419c66256e37013b6c17f6c18b37798e
+    env_version: 1
+    created: '2026-12-16T07:08:33+00:00'
+    role: victim
+    env_id: advtest/Parking-v1
+    config: configs/victim_rl.yaml
+    command: advtest train victim --config configs/victim_rl.yaml --out policies/victim_rl.zip --init
+      policies/victim_family.zip
+    env_steps: 1001472
+    wall_time_s: 1291.2
+    curve: reports/training/victim_rl_curve.csv
+    scenarios:
+    - scenarios/family/east_start.yaml
+    - scenarios/family/end_slots.yaml
+    - scenarios/family/narrow_aisle.yaml
+    - scenarios/family/narrow_slots.yaml
+    - scenarios/family/north_standard.yaml
+    - scenarios/family/south_standard.yaml
+    - scenarios/family/two_rows_any.yaml
+    - scenarios/family/wide_slots.yaml
+    - scenarios/nominal.yaml
+    - scenarios/two_rows.yaml
+    - scenarios/adjacent_exit.yaml
+    - scenarios/both_sides_exit.yaml
+    eval_by_scenario:
+      east_start:
+        episodes: 200
+        success_rate: 0.68
+        by_alignment:
+          front: 0.48214285714285715
+          rear: 0.9318181818181818
+        alignment_error_deg: 8.445588707048753
+        reverse_changes: 1.14
+        terminations:
+          success: 136
+          victim_collision: 61
+          timeout: 3
+      end_slots:
+        episodes: 200
+        success_rate: 0.99
+        by_alignment:
+          front: 0.9910714285714286
+          rear: 0.9886363636363636
+        alignment_error_deg: 5.1349847564780084
+        reverse_changes: 1.005
+        terminations:
+          success: 198
+          victim_collision: 2
+      narrow_aisle:
+        episodes: 200
+        success_rate: 0.895
+        by_alignment:
+          front: 0.9732142857142857
+          rear: 0.7954545454545454
+        alignment_error_deg: 9.530842545437551
+        reverse_changes: 0.58
+        terminations:
+          victim_collision: 21
+          success: 179
+      narrow_slots:
+        episodes: 200
+        success_rate: 1.0
+        by_alignment:
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.369162492965097
+        reverse_changes: 0.505
+        terminations:
+          success: 200
+      north_standard:
+        episodes: 200
+        success_rate: 0.99
+        by_alignment:
+          front: 1.0
+          rear: 0.9772727272727273
+        alignment_error_deg: 4.524939988222216
+        reverse_changes: 0.52
+        terminations:
+          success: 198
+          victim_collision: 2
+      south_standard:
+        episodes: 200
+        success_rate: 0.635
+        by_alignment:
+          front: 0.42857142857142855
+          rear: 0.8977272727272727
+        alignment_error_deg: 9.442818928349823
+        reverse_changes: 1.155
+        terminations:
+          success: 127
+          victim_collision: 69
+          timeout: 4
+      two_rows_any:
+        episodes: 200
+        success_rate: 0.795
+        by_alignment:
+          front: 0.7962962962962963
+          rear: 0.7934782608695652
+        alignment_error_deg: 7.884280685820621
+        reverse_changes: 1.23
+        terminations:
+          success: 159
+          victim_collision: 33
+          timeout: 8
+      wide_slots:
+        episodes: 200
+        success_rate: 0.715
+        by_alignment:
+          front: 0.49107142857142855
+          rear: 1.0
+        alignment_error_deg: 5.80509285409862
+        reverse_changes: 1.105
+        terminations:
+          success: 143
+          victim_collision: 53
+          timeout: 4
+      nominal:
+        episodes: 200
+        success_rate: 1.0
+        by_alignment:
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.5289328249160787
+        reverse_changes: 0.445
+        terminations:
+          success: 200
+      two_rows:
+        episodes: 200
+        success_rate: 0.865
+        by_alignment:
+          front: 0.7216494845360825
+          rear: 1.0
+        alignment_error_deg: 7.304835574852012
+        reverse_changes: 0.55
+        terminations:
+          victim_collision: 27
+          success: 173
+      adjacent_exit:
+        episodes: 200
+        success_rate: 1.0
+        by_alignment:
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.463563575946109
+        reverse_changes: 0.44
+        terminations:
+          success: 200
+      both_sides_exit:
+        episodes: 200
+        success_rate: 1.0
+        by_alignment:
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.497490314715263
+        reverse_changes: 0.44
+        terminations:
+          success: 200
+    net_arch:
+    - 256
+    - 256
+    training: PPO from the weights of policies/victim_family.zip
+    method:
+      init: policies/victim_family.zip
+      ppo_fine_tuning_steps_run: 1000000
+      ppo_steps_in_kept_weights: 1001472
+      kept_checkpoint: the last weights, after 1001472 PPO steps

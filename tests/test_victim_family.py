@@ -1,10 +1,10 @@
-"""Victim v2 (policies/victim_family.zip) on the lot family: a fixed-seed gate per member.
+"""Victim v2 and its RL twin (policies/victim_family.zip, victim_rl.zip) on the lot family.
 
 The published per-member table (1000 episodes each, `advtest family`) is in README.md. This gate
 catches a shipped family victim that parks less than its manifest says: on 30 fixed-seed
 episodes per member it must park at least the 0.1% binomial quantile of 30 episodes at the
-success rate its manifest entry records for that member (100 episodes of the training run's
-final evaluation), and hit something in at most that many more episodes than recorded.
+success rate its manifest entry records for that member (the training run's final
+evaluation), and hit something in at most that many more episodes than recorded.
 """
 
 from __future__ import annotations
@@ -22,20 +22,25 @@ ROOT = Path(__file__).resolve().parents[1]
 FAMILY = sorted((ROOT / "scenarios" / "family").glob("*.yaml"))
 EPISODES = 30
 
-pytestmark = pytest.mark.skipif(not shipped_policy_path("victim_family").exists(),
-                                reason="no shipped family victim")
+KINDS = [k for k in ("victim_family", "victim_rl") if shipped_policy_path(k).exists()]
+
+
+@pytest.fixture(scope="module", params=KINDS)
+def kind(request) -> str:
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def victim():
-    return load_policy("victim_family", victim_observation_space(), action_space()).predictor
+def victim(kind):
+    return load_policy(kind, victim_observation_space(), action_space()).predictor
 
 
 @pytest.fixture(scope="module")
-def recorded() -> dict:
-    return read_manifest()["victim_family.zip"]["eval_by_scenario"]
+def recorded(kind) -> dict:
+    return read_manifest()[f"{kind}.zip"]["eval_by_scenario"]
 
 
+@pytest.mark.skipif(not KINDS, reason="no shipped family victim")
 @pytest.mark.parametrize("path", FAMILY, ids=lambda p: p.stem)
 def test_family_victim_parks_as_its_manifest_says(victim, recorded, path: Path) -> None:
     rate = recorded[path.stem]["success_rate"]
@@ -44,7 +49,8 @@ def test_family_victim_parks_as_its_manifest_says(victim, recorded, path: Path) 
     result = evaluate_victim(victim, str(path), EPISODES, seed=31)
     parked = round(result.success_rate * result.episodes)
     assert parked >= floor, (path.stem, rate, floor, result.terminations)
-    hit_rate = recorded[path.stem]["terminations"].get("victim_collision", 0) / 100
+    hit_rate = (recorded[path.stem]["terminations"].get("victim_collision", 0)
+                / recorded[path.stem]["episodes"])
     hit_ceiling = int(binom.ppf(0.999, EPISODES, hit_rate))
     assert result.terminations.get("victim_collision", 0) <= hit_ceiling, (
         path.stem, hit_rate, result.terminations)

@@ -51,7 +51,8 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
         "command": command,
         **summary,
     })
-    publish_victim_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
+    publish_victim_curve(work_curve, curves.DEFAULT_OUT, name=out.stem,
+                         scenarios=len(summary.get("scenarios") or [None]))
     evals = summary.get("eval_by_scenario") or {"nominal": summary["eval_nominal_1000"]}
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...); success over fixed-seed episodes:")
     for name, final in evals.items():

@@ -47,8 +47,11 @@ def _publish(curve_csv: Path, out_dir: Path, name: str, points: list[dict[str, A
 
 
 def publish_victim_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
-                         name: str = "victim") -> list[Path]:
-    """Copy the victim's curve CSV and draw success against env steps (SVG and PNG)."""
+                         name: str = "victim", scenarios: int = 1) -> list[Path]:
+    """Copy the victim's curve CSV and draw success against env steps (SVG and PNG).
+
+    ``scenarios`` > 1: the run evaluated several scenarios and the curve is their mean.
+    """
     rows, _ = _read(curve_csv)
     points = [
         {"env_steps": int(r["env_steps"]), "success_rate": float(r["success_rate"]),
@@ -56,7 +59,9 @@ def publish_victim_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
         for r in rows
     ]
     return _publish(curve_csv, out_dir, name, points,
-                    f"{name}: success in nominal (BC, DAgger, then PPO) vs env steps")
+                    f"{name}: success in nominal (BC, DAgger, then PPO) vs env steps"
+                    if scenarios == 1 else
+                    f"{name}: success, mean over {scenarios} scenarios, vs env steps")
 
 
 def publish_adversary_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
