@@ -464,3 +464,39 @@ policies:
       ppo_fine_tuning_steps_run: 1000000
       ppo_steps_in_kept_weights: 1001472
       kept_checkpoint: the last weights, after 1001472 PPO steps
+  adversary_zero_sum_family.zip:
+    sha256: af85d84f90e7bdf00a045689cec26be3006872b6e419c30e2dbcf6e301cff29d
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: 5bdeb1854b291e855948050d22a1dcb39ac2ae2f
+    env_version: 1
+    created: '2026-12-16T07:30:23+00:00'
+    role: adversary
+    reward: zero-sum
+    env_id: advtest/AdversarialParking-v1
+    config: configs/adversary_zero_sum_family.yaml
+    command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_family.yaml
+      --victim victim --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip
+    victim: victim
+    scenario: scenarios/attack_family
+    kept_checkpoint:
+      env_steps: 250016
+      rule: lowest victim success among the periodic evaluations
+      exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
+    env_steps: 600000
+    init: null
+    wall_time_s: 411.0
+    curve: reports/training/adversary_zero_sum_family_curve.csv
+    net_arch:
+    - 128
+    - 128
+    eval_500:
+      victim_success: 0.176
+      adversary_victim_contact_rate: 0.248
+      victim_collision_rate: 0.29
+      collisions_all: 12.068
+      collisions_env: 11.82
+      block_time_steps: 151.808
+      timeout_rate: 0.534
