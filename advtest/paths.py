@@ -57,6 +57,14 @@ def resolve_scenario(name_or_path: str | Path) -> Path:
     return shipped_scenario(str(name_or_path))
 
 
+def scenario_files(folder: str | Path) -> list[Path]:
+    """The scenario files (``*.yaml``) of a folder, sorted; ValueError if it has none."""
+    members = sorted(Path(folder).glob("*.yaml"))
+    if not members:
+        raise ValueError(f"{folder} holds no scenario (*.yaml) files")
+    return members
+
+
 def resolve_config(name_or_path: str | Path) -> Path:
     """A config file as given if it exists, else the shipped one it names.
 

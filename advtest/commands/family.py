@@ -18,7 +18,8 @@ from typing import Any
 
 from advtest.commands.study import print_summary
 from advtest.harness.runner import RunSpec, default_workers, execute, write_results
-from advtest.harness.study import command_line, condition_entry, provenance
+from advtest.harness.study import command_line, condition_entry, family_condition, provenance
+from advtest.paths import scenario_files
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
 from advtest.report.build import write_reports
 
@@ -26,19 +27,6 @@ from advtest.report.build import write_reports
 FAMILY = Path("scenarios/family")
 PUBLISHED_FAMILY = Path("reports/family")
 SCRATCH_FAMILY = Path("runs/family")
-
-
-def family_members(folder: Path) -> list[Path]:
-    """The scenario files of a family folder, sorted; ValueError if it has none."""
-    members = sorted(Path(folder).glob("*.yaml"))
-    if not members:
-        raise ValueError(f"{folder} holds no scenario (*.yaml) files")
-    return members
-
-
-def condition_name(member: str, victim: str, first: bool) -> str:
-    """``member`` for the first victim, ``member [victim]`` for the others."""
-    return member if first else f"{member} [{Path(victim).stem}]"
 
 
 def output_folder(command: str, *, publish: bool, out: Path | None, published: Path,
@@ -79,7 +67,7 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
     """
     if not victims:
         raise ValueError("advtest family needs at least one --victim")
-    members = family_members(family)
+    members = scenario_files(family)
     extra: dict[str, Any] = {"backend": backend, "workers": workers,
                              "family": str(family), "victims": list(victims)}
     out, commit = output_folder("advtest family", publish=publish, out=out,
@@ -90,7 +78,7 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
     records: dict[str, Any] = {}
     for k, victim in enumerate(victims):
         for path in members:
-            name = condition_name(path.stem, victim, k == 0)
+            name = family_condition(path.stem, victim, k == 0)
             spec = RunSpec(str(path), victim, "none", episodes, seed)
             outcome = execute(spec, out / Path(victim).stem / path.stem, workers=workers,
                               backend=backend, resume=resume, address=address,

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from advtest.paths import resolve_scenario
+from advtest.paths import resolve_scenario, scenario_files
 from advtest.scenario.layout import Layout
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout
@@ -25,10 +25,7 @@ def layout_factory(scenario: ScenarioLike) -> tuple[LayoutFactory, str]:
     family is ``--scenario scenarios/attack_family``.
     """
     if isinstance(scenario, (str, Path)) and Path(scenario).is_dir():
-        members = sorted(Path(scenario).glob("*.yaml"))
-        if not members:
-            raise ValueError(f"scenario folder {scenario} holds no *.yaml file")
-        mixture = ScenarioMixture(members)
+        mixture = ScenarioMixture(scenario_files(scenario))
         return mixture, mixture.__name__
     if isinstance(scenario, (str, Path)):
         scenario = load_scenario(resolve_scenario(scenario))

@@ -45,6 +45,14 @@ HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
 }
 
 
+def family_condition(member: str, victim: str, first: bool) -> str:
+    """An ``advtest family`` condition: ``member`` for its first victim, else ``member [victim]``.
+
+    ``victim`` is named by its file stem (``policies/victim_rl.zip`` -> ``victim_rl``).
+    """
+    return member if first else f"{member} [{Path(victim).stem}]"
+
+
 def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Provenance block of results.json: versions, commit, command, machine."""
     block = {

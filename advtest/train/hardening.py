@@ -65,7 +65,6 @@ def _load_adversary(kind: str | Path | None) -> Any:
         return None
     if kind in ("random", "scripted-exit"):
         # Stateful per-episode streams (collect starts one per episode and adversary).
-
         return episode_drivers(kind)
     return load_policy(str(kind), adversary_observation_space(), action_space()).predictor
 
@@ -79,7 +78,6 @@ class HardeningEnv(ParkingEnv):
 
     def __init__(self, mix: list[tuple[str, str | None, float]]) -> None:
         super().__init__(mix[0][0])
-
         self._mix = []
         for scenario, adversary, weight in mix:
             factory, _ = layout_factory(scenario)

@@ -386,6 +386,9 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    keep = cfg.get("keep", "best")  # which PPO weights ship: the best evaluated, or the last
+    if keep not in ("best", "last"):
+        raise ValueError(f"keep must be best or last, got {keep!r}")
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
@@ -425,7 +428,6 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         rounds_done = int(state.get("bc_rounds_done", -1))
         collected = max(int(state.get("collected_round", -1)), rounds_done)  # fitted: collected
         data_path = work / "data.npz"
-        keep = len(scenarios) > 1  # the family run is long: keep what a stop would lose
         if collected >= 0 and data_path.exists():
             # Resume: the episodes collected so far, and the student fitted to them if any.
             data = Dataset.load(data_path)
@@ -445,11 +447,11 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
                 bar.close()
                 data.extend(more)
                 state["env_steps"] += steps
-                if keep:
-                    data.save(data_path)
-                    data = Dataset.load(data_path)
-                    state["collected_round"] = round_index
-                    state.save()
+                # Keep what a stop would lose (one block in memory again after the reload).
+                data.save(data_path)
+                data = Dataset.load(data_path)
+                state["collected_round"] = round_index
+                state.save()
             epochs = int(bc["epochs"] if round_index == 0
                          else bc.get("dagger_epochs", bc["epochs"]))
             stats = behaviour_clone(model, data, epochs, bc["batch_size"],
@@ -457,8 +459,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
             print(f"{phase}: {stats}", flush=True)
             result = evaluate_now(model, phase)
             state["bc_rounds_done"] = round_index
-            if keep:
-                model.save(str(work / "bc_round.zip"))
+            model.save(str(work / "bc_round.zip"))
             state.save()
         if result is None:  # resumed after the last round's fit
             result = evaluate_now(model, "resumed")
@@ -487,7 +488,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
 
     def evaluate(done: int, model: Any) -> None:
         result = evaluate_now(model, "ppo")
-        if result.success_rate > state["best"] and cfg.get("keep", "best") == "best":
+        if result.success_rate > state["best"] and keep == "best":
             state["best"] = result.success_rate
             state["best_phase"] = f"ppo after {done} PPO steps"
             model.save(str(work / "best.zip"))
@@ -500,13 +501,11 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
         state["ppo_steps"] = int(ppo_cfg["total_timesteps"])
         state.save()
     vec.close()
-    if cfg.get("keep", "best") == "last" and ckpt.exists():
+    if keep == "last" and ckpt.exists():
         # The rule fixed in the config: the last weights, every PPO update included.
         model = PPO.load(str(ckpt), device="cpu")
         model.save(str(work / "best.zip"))
         state["best_phase"] = f"the last weights, after {model.num_timesteps} PPO steps"
-    elif cfg.get("keep", "best") not in ("best", "last"):
-        raise ValueError(f"keep must be best or last, got {cfg['keep']!r}")
 
     best = PPO.load(str(work / "best.zip"), device="cpu")
     best.save(str(out))
