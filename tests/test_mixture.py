@@ -10,7 +10,7 @@ import pytest
 
 from advtest.envs.parking import ParkingEnv
 from advtest.envs.scenarios import ScenarioMixture
-from advtest.train.victim import config_scenarios, teacher_factory
+from advtest.train.victim import config_scenarios, config_weights, teacher_factory
 
 
 def test_mixture_is_deterministic_pickles_and_draws_every_member():
@@ -22,6 +22,30 @@ def test_mixture_is_deterministic_pickles_and_draws_every_member():
     # The member a seed draws is the one its layout comes from.
     names = [spec.name for spec in mix.specs]
     assert all(mix(s).scenario == names[mix.member(s)] for s in range(40))
+
+
+def test_weighted_mixture_skews_the_draw_and_checks_its_weights():
+    mix = ScenarioMixture(["scenarios/family/south_standard.yaml", "nominal"], weights=[3, 1])
+    members = Counter(mix.member(s) for s in range(2000))
+    assert 0.70 < members[0] / 2000 < 0.80  # 3:1 is 75%
+    assert all(mix(s).scenario == mix.specs[mix.member(s)].name for s in range(40))
+    assert pickle.loads(pickle.dumps(mix))(7).to_dict() == mix(7).to_dict()
+    for bad in ([1], [1, 0], [1, float("nan")]):
+        with pytest.raises(ValueError, match="positive finite"):
+            ScenarioMixture(["nominal", "two_rows"], weights=bad)
+
+
+def test_config_weights_by_stem_and_typos_rejected():
+    scenarios = ["scenarios/family/south_standard.yaml", "nominal"]
+    assert config_weights({}, scenarios) is None
+    assert config_weights({"scenario_weights": {"south_standard": 3}}, scenarios) == [3.0, 1.0]
+    with pytest.raises(ValueError, match="south_standrd"):
+        config_weights({"scenario_weights": {"south_standrd": 3}}, scenarios)
+    # The shipped stage-2 config's stems all name its scenarios.
+    import yaml
+    cfg = yaml.safe_load(Path("configs/victim_rl_stage2.yaml").read_text())
+    weights = config_weights(cfg, config_scenarios(cfg))
+    assert weights is not None and weights.count(3.0) == 5
 
 
 def test_mixture_drives_an_env():

@@ -60,7 +60,7 @@ class ScenarioEnvMixin:
 
 
 class ScenarioMixture:
-    """A layout factory drawing each episode from one of several scenarios, uniformly.
+    """A layout factory drawing each episode from one of several scenarios.
 
     ``ScenarioMixture(["scenarios/family/a.yaml", "nominal"])(seed)`` picks the member with a
     generator seeded by ``seed`` and samples that member's layout with a seed drawn from the same
@@ -69,22 +69,37 @@ class ScenarioMixture:
 
     Args:
         scenarios: Scenario paths, shipped stems or specs; at least one.
+        weights: Relative draw weights, one per scenario (positive, finite); ``None`` draws
+            uniformly (and keeps the draws of mixtures made before weights existed).
     """
 
-    def __init__(self, scenarios: list[str | Path | ScenarioSpec]) -> None:
+    def __init__(self, scenarios: list[str | Path | ScenarioSpec],
+                 weights: list[float] | None = None) -> None:
         if not scenarios:
             raise ValueError("ScenarioMixture needs at least one scenario")
 
         self.specs = [s if isinstance(s, ScenarioSpec) else load_scenario(resolve_scenario(s))
                       for s in scenarios]
+        self.p: np.ndarray | None = None
+        if weights is not None:
+            w = np.asarray(weights, dtype=float)
+            if w.shape != (len(self.specs),) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+                raise ValueError(f"mixture weights must be {len(self.specs)} positive finite "
+                                 f"numbers, one per scenario; got {list(weights)}")
+            self.p = w / w.sum()
         self.__name__ = "mixture(" + ",".join(s.name for s in self.specs) + ")"
+
+    def _pick(self, rng: np.random.Generator) -> int:
+        if self.p is None:
+            return int(rng.integers(len(self.specs)))
+        return int(rng.choice(len(self.specs), p=self.p))
 
     def member(self, seed: int) -> int:
         """The index of the member that ``seed`` draws."""
-        return int(np.random.default_rng(seed).integers(len(self.specs)))
+        return self._pick(np.random.default_rng(seed))
 
     def __call__(self, seed: int) -> Layout:
         """The layout of ``seed``: its member's ``sample_layout`` with a derived seed."""
         rng = np.random.default_rng(seed)
-        spec = self.specs[int(rng.integers(len(self.specs)))]
+        spec = self.specs[self._pick(rng)]
         return sample_layout(spec, int(rng.integers(0, 2**31 - 1)))

@@ -15,7 +15,8 @@ scripted parker, ~99% in nominal), so the policy network is first fitted to one:
 
 The config names the scenarios (``scenario: nominal``, or ``scenarios:`` a list of files and
 globs such as ``scenarios/family/*.yaml``): demonstrations and DAgger episodes are spread evenly
-over them, PPO draws each episode's scenario uniformly (``ScenarioMixture``), and evaluation is
+over them, PPO draws each episode's scenario uniformly (``ScenarioMixture``; ``scenario_weights:``,
+file stem -> weight, skews the draw), and evaluation is
 per scenario, the mean over scenarios selecting the kept checkpoint. ``teacher: {kind: planner}``
 chooses the planning teacher (``scripted``, the default, the scripted parker).
 
@@ -94,6 +95,23 @@ def config_scenarios(cfg: dict[str, Any]) -> list[str]:
             raise ValueError(f"scenario pattern {name!r} matches no file")
         out += [str(m) for m in matched]
     return out
+
+
+def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | None:
+    """PPO's draw weights for ``scenarios`` from ``scenario_weights`` (file stem -> weight).
+
+    Absent: ``None`` (uniform). Members not named weigh 1; a stem that names no scenario of the
+    config is an error, so that a typo cannot silently leave the mixture uniform.
+    """
+    named = cfg.get("scenario_weights")
+    if not named:
+        return None
+    stems = [Path(s).stem for s in scenarios]
+    unknown = sorted(set(named) - set(stems))
+    if unknown:
+        raise ValueError(f"scenario_weights names {unknown}, not scenarios of this config "
+                         f"(its scenarios: {stems})")
+    return [float(named.get(stem, 1.0)) for stem in stems]
 
 
 def evaluate_members(predictor: Any, scenarios: list[str], episodes: int, seed: int,
@@ -397,7 +415,8 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     seed = int(cfg["seed"])
     scenarios = config_scenarios(cfg)
     conditions = [Condition(layout_factory(s)[0]) for s in scenarios]
-    env_scenario: Any = scenarios[0] if len(scenarios) == 1 else ScenarioMixture(scenarios)
+    env_scenario: Any = (scenarios[0] if len(scenarios) == 1
+                         else ScenarioMixture(scenarios, config_weights(cfg, scenarios)))
     curve = CurveLog(work / "curve.csv")
     ev = cfg["eval"]
     gamma = cfg["ppo"]["gamma"]
