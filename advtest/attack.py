@@ -88,7 +88,8 @@ def _sha256_bytes(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _victim_sha256(victim: str) -> str:
+def victim_sha256(victim: str) -> str:
+    """The sha256 that identifies a victim: its policy file's, or the scripted parker's code."""
     from advtest.agents.policies import sha256_of, shipped_policy_path
 
     if victim == "scripted":  # code, not weights: keyed by the advtest version
@@ -170,7 +171,7 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
         raise ValueError(f"scenario {scenario!r} has no adversary to train")
     cache = cache or default_cache()
     cfg = attack_config(reward, config, steps)
-    v_sha = _victim_sha256(victim)
+    v_sha = victim_sha256(victim)
     s_sha = spec.sha256 or _sha256_bytes(Path(scenario_path).read_bytes())
     key = attack_key(victim_sha256=v_sha, scenario_sha256=s_sha, reward=reward, cfg=cfg,
                      seed=seed)

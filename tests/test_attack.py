@@ -120,3 +120,24 @@ def test_each_condition_says_whether_its_adversary_was_trained_against_this_vict
     assert adversary_provenance("none", None, None, "x") == "no adversary"
     assert adversary_provenance(str(tmp_path / "x.zip"), "0" * 64, None, "x").startswith(
         "unknown provenance")
+
+
+def test_shipped_adversary_provenance_uses_the_victim_sha256_recorded_at_training(monkeypatch):
+    """A manifest entry's recorded ``victim_sha256`` decides, not today's file of that kind."""
+    import advtest.harness.study as study
+
+    entries = {
+        "victim_rl.zip": {"sha256": "b" * 64},
+        "adv_old.zip": {"sha256": "1" * 64, "victim": "victim_rl", "scenario": "adjacent_exit"},
+        "adv_new.zip": {"sha256": "2" * 64, "victim": "victim_rl", "victim_sha256": "a" * 64,
+                        "scenario": "adjacent_exit"},
+    }
+    monkeypatch.setattr(study, "read_manifest", lambda: entries)
+    # No recorded sha: the kind resolves to its shipped file (victim_rl -> victim_rl.zip).
+    assert study.adversary_provenance("x", "1" * 64, "b" * 64, "adjacent_exit") == (
+        "trained against this victim in this scenario")
+    # Recorded at training: a victim replaced since then is a transfer, whatever its kind.
+    assert study.adversary_provenance("x", "2" * 64, "b" * 64, "adjacent_exit").startswith(
+        "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")
+    assert study.adversary_provenance("x", "2" * 64, "a" * 64, "adjacent_exit") == (
+        "trained against this victim in this scenario")

@@ -64,6 +64,9 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
                             victim: str, scenario: str, progress: bool = True) -> int:
     """Train (or resume) an adversary, save it to ``out`` and write its manifest entry."""
     require_clean_for(out, f"training {out}")
+    from advtest.attack import victim_sha256
+
+    trained_against = victim_sha256(victim)  # before training: the weights it is trained against
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)
     work_curve = _point_curve_at_published(summary, out)
@@ -73,7 +76,8 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
         command += f" --init {init}"
     entry = write_manifest_entry(out, {
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
-        "command": command, "victim": victim, "scenario": scenario, **summary})
+        "command": command, "victim": victim, "victim_sha256": trained_against,
+        "scenario": scenario, **summary})
     publish_adversary_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0

@@ -111,9 +111,14 @@ def adversary_provenance(adversary: str, adversary_sha256: str | None,
         if adversary_sha256 and entry.get("sha256") == adversary_sha256:
             victim_kind = str(entry.get("victim", "victim"))
             label, trained_scenario = victim_kind, entry.get("scenario")
-            victim_file = {"victim": "victim.zip", "hardened": "victim_hardened.zip"}.get(
-                victim_kind, victim_kind if victim_kind.endswith(".zip") else "")
-            trained_victim_sha = manifest.get(Path(victim_file).name, {}).get("sha256")
+            # The sha256 recorded at training time; entries written before it was recorded
+            # name a shipped kind, resolved against today's manifest.
+            trained_victim_sha = entry.get("victim_sha256")
+            if trained_victim_sha is None:
+                victim_file = {"hardened": "victim_hardened.zip"}.get(
+                    victim_kind, victim_kind if victim_kind.endswith(".zip") else
+                    f"{victim_kind}.zip")
+                trained_victim_sha = manifest.get(Path(victim_file).name, {}).get("sha256")
             break
     else:
         meta_path = Path(adversary).parent / "meta.json"
