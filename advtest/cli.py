@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from advtest import __version__
+from advtest.paths import DEFAULT_VICTIM
 
 
 def _positive(text: str) -> int:
@@ -40,9 +41,10 @@ def _non_negative(text: str) -> int:
 
 
 def _add_run_options(p: argparse.ArgumentParser, *, episodes: int, out: str) -> None:
-    p.add_argument("--victim", default="victim",
-                   help="victim: shipped kind (victim, hardened), scripted, a .zip, an .onnx, "
-                        "or package.module:factory (default: policies/victim.zip)")
+    p.add_argument("--victim", default=DEFAULT_VICTIM,
+                   help="victim: shipped kind (victim_rl, victim, victim_family, hardened), "
+                        "scripted, a .zip, an .onnx, or package.module:factory "
+                        f"(default: {DEFAULT_VICTIM})")
     _add_play_options(p, "episodes per condition", episodes)
     p.add_argument("--out", type=Path, default=Path(out), help=f"output folder (default {out})")
     p.add_argument("--resume", action="store_true",
@@ -111,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("family", help="victims on every member of a lot family (no adversary)")
     p.add_argument("--victim", action="append", default=None,
-                   help="victim (as for run); repeat for several (default: policies/victim.zip)")
+                   help=f"victim (as for run); repeat for several (default: {DEFAULT_VICTIM})")
     p.add_argument("--family", type=Path, default=Path("scenarios/family"),
                    help="folder of scenario files (default scenarios/family)")
     _add_play_options(p, "episodes per member and victim")
@@ -148,7 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     ta.add_argument("--config", type=Path, default=None,
                     help="hyper-parameters (default configs/adversary_<reward>.yaml)")
     ta.add_argument("--init", type=Path, default=None, help="start from this adversary zip")
-    ta.add_argument("--victim", default="victim", help="frozen victim (default shipped)")
+    ta.add_argument("--victim", default=DEFAULT_VICTIM,
+                    help=f"frozen victim (default: {DEFAULT_VICTIM})")
     ta.add_argument("--scenario", default="adjacent_exit")
     ta.add_argument("--out", type=Path, required=True)
     ta.add_argument("--no-progress", action="store_true")
@@ -156,7 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("attack", help="train (or reuse from the cache) an adversary against "
                                       "this victim in this scenario")
     p.add_argument("scenario", help="scenario file or shipped stem")
-    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--victim", default=DEFAULT_VICTIM,
+                   help=f"victim kind or .zip (default: {DEFAULT_VICTIM})")
     p.add_argument("--reward", choices=("zero-sum", "safe"), default="zero-sum")
     p.add_argument("--config", type=Path, default=None,
                    help="training config (default configs/adversary_<reward>.yaml)")
@@ -176,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("falsify", help="search a scenario's distributions for victim failures")
     p.add_argument("scenario", help="scenario file or shipped stem")
     p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
-    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--victim", default=DEFAULT_VICTIM,
+                   help=f"victim kind or .zip (default: {DEFAULT_VICTIM})")
     p.add_argument("--max-examples", type=_positive, default=50)
     _add_trust_option(p)
     p.add_argument("--seed", type=_non_negative, default=0)
@@ -187,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("estimate", help="estimate the victim's failure probability under the "
                                         "scenario's distributions (importance sampling)")
     p.add_argument("scenario", help="scenario file or shipped stem")
-    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--victim", default=DEFAULT_VICTIM,
+                   help=f"victim kind or .zip (default: {DEFAULT_VICTIM})")
     p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
     p.add_argument("--episodes", type=_positive, default=1000,
                    help="episodes in all, cross-entropy stages included (default 1000)")
@@ -207,7 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
                                             "adversaries) on one scenario and budget")
     p.add_argument("scenario", nargs="?", default="adjacent_exit",
                    help="scenario file or shipped stem (default adjacent_exit)")
-    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--victim", default=DEFAULT_VICTIM,
+                   help=f"victim kind or .zip (default: {DEFAULT_VICTIM})")
     p.add_argument("--adversary", default="none",
                    help="adversary of the search methods (default none)")
     p.add_argument("--budget", type=_positive, default=300,

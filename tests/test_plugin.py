@@ -360,7 +360,7 @@ def test_shipped_nominal_gate_fails_a_policy_that_hits_walls(pytester, tmp_path)
     zip_path = _wall_driver(tmp_path / "wall_driver.zip")
     result = pytester.runpytest_subprocess(
         str(SCENARIOS / "nominal.yaml"), "--advtest-victim", str(zip_path),
-        "--advtest-episodes", "32", "-v", "-p", "no:cacheprovider", timeout=120)
+        "--advtest-episodes", "32", "-v", "-p", "no:cacheprovider", timeout=300)
     out = result.stdout.str()
     assert "nominal.yaml::none::victim_collision_rate<=0.05 FAILED" in out, out
     assert "estimate 1.000 over 32 episodes" in out

@@ -15,14 +15,15 @@ from advtest.agents.policies import PolicyError, load_policy, shipped_policy_pat
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs.adversarial import AdversarialParkingEnv, RewardMode
 from advtest.envs.scenarios import ScenarioLike
+from advtest.paths import DEFAULT_VICTIM
 from advtest.spaces import action_space, victim_observation_space
 
 
 def default_victim() -> Any:
     """The shipped victim if present and verified, else the scripted parker (with a warning)."""
-    if shipped_policy_path("victim").exists():
+    if shipped_policy_path(DEFAULT_VICTIM).exists():
         try:
-            return load_policy("victim", victim_observation_space(), action_space()).predictor
+            return load_policy(DEFAULT_VICTIM, victim_observation_space(), action_space()).predictor
         except PolicyError as exc:
             warnings.warn(f"{exc}; using the scripted parker as the victim", stacklevel=2)
     return ScriptedParker()

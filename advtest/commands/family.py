@@ -19,7 +19,7 @@ from typing import Any
 from advtest.commands.study import print_summary
 from advtest.harness.runner import RunSpec, default_workers, execute, write_results
 from advtest.harness.study import command_line, condition_entry, family_condition, provenance
-from advtest.paths import scenario_files
+from advtest.paths import DEFAULT_VICTIM, scenario_files
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
 from advtest.report.build import write_reports
 
@@ -97,7 +97,7 @@ def from_args(args: argparse.Namespace) -> int:
     if args.publish and args.out is not None:
         raise ValueError("--publish writes reports/family: drop --out")
     results = family_command(
-        victims=args.victim or ["victim"], family=args.family, episodes=args.episodes,
+        victims=args.victim or [DEFAULT_VICTIM], family=args.family, episodes=args.episodes,
         seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
         out=args.out, resume=args.resume, address=args.address,
         progress=not args.no_progress, publish=args.publish)

@@ -18,6 +18,7 @@ from typing import Any
 
 from advtest.commands.family import output_folder
 from advtest.harness.study import command_line, provenance
+from advtest.paths import DEFAULT_VICTIM
 from advtest.provenance import REPO_ROOT
 from advtest.search_bench import METHODS, benchmark, rate_plot, report_markdown
 
@@ -27,7 +28,7 @@ SCRATCH_SEARCH = Path("runs/search")
 DEFAULT_SCENARIO = "adjacent_exit"
 
 
-def search_bench_command(*, scenario: str = DEFAULT_SCENARIO, victim: str = "victim",
+def search_bench_command(*, scenario: str = DEFAULT_SCENARIO, victim: str = DEFAULT_VICTIM,
                          adversary: str = "none", budget: int = 300, seeds: int = 3,
                          methods: list[str] | None = None, out: Path | None = None,
                          publish: bool = False, progress: bool = True) -> dict[str, Any]:

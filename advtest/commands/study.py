@@ -37,7 +37,7 @@ from advtest.harness.study import (
     missing_policies,
     provenance,
 )
-from advtest.paths import resolve_scenario
+from advtest.paths import DEFAULT_VICTIM, resolve_scenario
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
 from advtest.report.build import write_reports
 from advtest.report.figures import trajectory_figure, write_svg
@@ -142,7 +142,7 @@ def study_command(*, victim: str, episodes: int, seed: int, workers: int, backen
     plan += [(name, scenario, adversary, victim)
              for name, (scenario, adversary) in ABLATION_CONDITIONS.items()
              if shipped_policy_path(adversary).exists()]
-    if victim == "victim" and shipped_policy_path("victim_hardened").exists():
+    if victim == DEFAULT_VICTIM and shipped_policy_path("victim_hardened").exists():
         plan += [(name, scenario, adversary, "victim_hardened")
                  for name, (scenario, adversary) in HARDENED_CONDITIONS.items()]
     for name, scenario, adversary, condition_victim in plan:
@@ -194,7 +194,7 @@ def publish_command(*, episodes: int, seed: int, workers: int, backend: str,
     notes = root / STUDY_NOTES
     if not notes.is_file():
         raise ValueError(f"advtest publish includes {STUDY_NOTES}, which is missing in {root}")
-    return study_command(victim="victim", episodes=episodes, seed=seed, workers=workers,
+    return study_command(victim=DEFAULT_VICTIM, episodes=episodes, seed=seed, workers=workers,
                          backend=backend, out=root / PUBLISHED_STUDY, resume=resume,
                          address=address, progress=progress, notes=notes, publish=True,
                          extra_provenance={"git_commit": commit})

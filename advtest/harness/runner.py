@@ -33,7 +33,7 @@ from advtest.agents.scripted import episode_drivers
 from advtest.fileio import NotRegularFileError, check_regular, read_regular_text
 from advtest.harness.records import EpisodeRecord, RecordError, iter_records
 from advtest.harness.seeding import episode_seed
-from advtest.paths import resolve_scenario
+from advtest.paths import DEFAULT_VICTIM, resolve_scenario
 from advtest.progress import progress_bar
 from advtest.scenario.loader import load_scenario
 from advtest.scenario.sampling import sample_layout
@@ -58,7 +58,7 @@ class RunSpec:
     """Everything that determines a run's records."""
 
     scenario: str
-    victim: str = "victim"
+    victim: str = DEFAULT_VICTIM
     adversary: str = "none"
     episodes: int = 100
     seed: int = 0

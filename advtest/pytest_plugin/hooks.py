@@ -29,7 +29,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--advtest-victim", default=None, metavar="PATH",
                     help="victim policy: a .zip or .onnx path, package.module:factory, or a "
                          "kind (victim, scripted, random) "
-                         f"(default: {DEFAULT_VICTIM}, the shipped policies/victim.zip)")
+                         f"(default: {DEFAULT_VICTIM}, a shipped kind)")
     group.addoption("--advtest-episodes", type=int, default=None, metavar="N",
                     help=f"episodes per advtest run (default: {DEFAULT_EPISODES})")
     group.addoption("--advtest-seed", type=int, default=None, metavar="S",

@@ -14,13 +14,13 @@ import pytest
 
 from advtest.harness.gates import Result
 from advtest.harness.records import run_command_line
+from advtest.paths import DEFAULT_VICTIM
 
 # advtest's engine modules (the runner, metrics, the scenario loader) are imported inside the
 # functions that use them: this plugin is loaded into every pytest session of an environment
 # where advtest is installed, and that load stays at pytest, PyYAML and the standard library.
 
 #: Built-in defaults of the options.
-DEFAULT_VICTIM = "victim"
 DEFAULT_EPISODES = 200
 DEFAULT_SEED = 0
 DEFAULT_WORKERS = 1
