@@ -1,13 +1,16 @@
 # The safe adversary (R_A = -R_V + R_r + R_s), the paper's recipe: continue from the zero-sum
 # adversary's weights (--init) with the regularisers added. Its length is chosen by a rule fixed
 # here before training (`select`): of the evaluations every 20k steps, the checkpoint with the
-# lowest victim success among those whose adversary collides with parked cars and walls at most
-# 0.15 times per episode and stays in the target area (T_block) at most 4 steps per episode.
-# The T_block bound (set before training against victim v2) is 0.3x the zero-sum adversary's
-# T_block of the previous study (12.8 steps): a safe adversary, in the paper's sense, attacks
-# without holding the target; with only the C_E bound the kept adversary blocked as long as
-# the zero-sum one (docs/study_notes.md). No checkpoint within both bounds: the last is kept,
-# and the manifest says so.
+# lowest victim success among those within both bounds below; none within them: the last is
+# kept, and the manifest says so.
+# The bounds are derived, by a rule written down before either adversary of study v2 was
+# trained, from the zero-sum adversary's own 500-episode evaluation in its manifest entry
+# (`eval_500`) against the same victim: collisions with parked cars and walls at most
+# max(0.4 x its collisions_env, 0.05) per episode, and time in the target area at most
+# max(0.25 x its block_time_steps, 1) steps per episode. The paper's shape asks for C_E <= 0.5x
+# and T_block <= 0.3x of zero-sum; the bounds sit below those ratios to leave room for the
+# difference between a 160-episode evaluation and the study's 1000 episodes. The numbers under
+# `select` are this rule applied to that entry (the zero-sum adversary is trained first).
 # `advtest train adversary --reward safe --init policies/adversary_zero_sum.zip --config configs/adversary_safe.yaml --scenario adjacent_exit --out policies/adversary_safe.zip`
 seed: 12
 vec_env: batched
