@@ -14,7 +14,7 @@ _PACKAGE = Path(__file__).resolve().parent
 #: The victim every command, the pytest plugin and the study use when none is named: a shipped
 #: kind (``advtest.agents.policies.SHIPPED_NAMES``). The shipped ``zero-sum`` and ``safe``
 #: adversaries are trained against it in ``adjacent_exit``.
-DEFAULT_VICTIM = "victim"
+DEFAULT_VICTIM = "victim_rl"
 
 
 def _shipped(kind: str) -> Path:

@@ -293,21 +293,21 @@ policies:
       then renamed to configs/victim_family.yaml, unchanged but for two comment lines, and the zip and
       its curve copied under the names above (policies/victim.zip stays the wave-2 victim)
   victim_rl.zip:
-    sha256: ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820
+    sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 45e0320a419c66256e37013b6c17f6c18b37798e
+    commit: 7481c47f81253eb9a53da61124b151c3f0150d0d
     env_version: 1
-    created: '2026-12-16T07:08:33+00:00'
+    created: '2026-12-16T08:49:19+00:00'
     role: victim
     env_id: advtest/Parking-v1
-    config: configs/victim_rl.yaml
-    command: advtest train victim --config configs/victim_rl.yaml --out policies/victim_rl.zip --init
-      policies/victim_family.zip
-    env_steps: 1001472
-    wall_time_s: 1291.2
+    config: configs/victim_rl_stage2.yaml
+    command: advtest train victim --config configs/victim_rl_stage2.yaml --out policies/victim_rl.zip
+      --init policies/victim_rl.zip
+    env_steps: 1501184
+    wall_time_s: 2194.5
     curve: reports/training/victim_rl_curve.csv
     scenarios:
     - scenarios/family/east_start.yaml
@@ -325,123 +325,115 @@ policies:
     eval_by_scenario:
       east_start:
         episodes: 200
-        success_rate: 0.68
+        success_rate: 0.99
         by_alignment:
-          front: 0.48214285714285715
-          rear: 0.9318181818181818
-        alignment_error_deg: 8.445588707048753
-        reverse_changes: 1.14
+          front: 0.9821428571428571
+          rear: 1.0
+        alignment_error_deg: 3.867040123751981
+        reverse_changes: 0.515
         terminations:
-          success: 136
-          victim_collision: 61
-          timeout: 3
+          success: 198
+          timeout: 2
       end_slots:
+        episodes: 200
+        success_rate: 1.0
+        by_alignment:
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.6269137368331887
+        reverse_changes: 0.46
+        terminations:
+          success: 200
+      narrow_aisle:
         episodes: 200
         success_rate: 0.99
         by_alignment:
           front: 0.9910714285714286
           rear: 0.9886363636363636
-        alignment_error_deg: 5.1349847564780084
-        reverse_changes: 1.005
+        alignment_error_deg: 5.292172095772855
+        reverse_changes: 1.505
         terminations:
           success: 198
           victim_collision: 2
-      narrow_aisle:
-        episodes: 200
-        success_rate: 0.895
-        by_alignment:
-          front: 0.9732142857142857
-          rear: 0.7954545454545454
-        alignment_error_deg: 9.530842545437551
-        reverse_changes: 0.58
-        terminations:
-          victim_collision: 21
-          success: 179
       narrow_slots:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.369162492965097
-        reverse_changes: 0.505
+        alignment_error_deg: 3.3409999573347
+        reverse_changes: 0.49
         terminations:
           success: 200
       north_standard:
         episodes: 200
-        success_rate: 0.99
+        success_rate: 1.0
         by_alignment:
           front: 1.0
-          rear: 0.9772727272727273
-        alignment_error_deg: 4.524939988222216
-        reverse_changes: 0.52
+          rear: 1.0
+        alignment_error_deg: 3.7463477788439654
+        reverse_changes: 0.49
         terminations:
-          success: 198
-          victim_collision: 2
+          success: 200
       south_standard:
         episodes: 200
-        success_rate: 0.635
+        success_rate: 0.98
         by_alignment:
-          front: 0.42857142857142855
-          rear: 0.8977272727272727
-        alignment_error_deg: 9.442818928349823
-        reverse_changes: 1.155
+          front: 0.9642857142857143
+          rear: 1.0
+        alignment_error_deg: 3.839804434393252
+        reverse_changes: 0.54
         terminations:
-          success: 127
-          victim_collision: 69
+          success: 196
           timeout: 4
       two_rows_any:
         episodes: 200
-        success_rate: 0.795
+        success_rate: 1.0
         by_alignment:
-          front: 0.7962962962962963
-          rear: 0.7934782608695652
-        alignment_error_deg: 7.884280685820621
-        reverse_changes: 1.23
+          front: 1.0
+          rear: 1.0
+        alignment_error_deg: 3.6556499063811647
+        reverse_changes: 0.935
         terminations:
-          success: 159
-          victim_collision: 33
-          timeout: 8
+          success: 200
       wide_slots:
         episodes: 200
-        success_rate: 0.715
+        success_rate: 1.0
         by_alignment:
-          front: 0.49107142857142855
+          front: 1.0
           rear: 1.0
-        alignment_error_deg: 5.80509285409862
-        reverse_changes: 1.105
+        alignment_error_deg: 3.4724426755963678
+        reverse_changes: 0.45
         terminations:
-          success: 143
-          victim_collision: 53
-          timeout: 4
+          success: 200
       nominal:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.5289328249160787
-        reverse_changes: 0.445
+        alignment_error_deg: 3.467157988219733
+        reverse_changes: 0.44
         terminations:
           success: 200
       two_rows:
         episodes: 200
-        success_rate: 0.865
+        success_rate: 0.99
         by_alignment:
-          front: 0.7216494845360825
+          front: 0.979381443298969
           rear: 1.0
-        alignment_error_deg: 7.304835574852012
-        reverse_changes: 0.55
+        alignment_error_deg: 3.445745668023303
+        reverse_changes: 0.515
         terminations:
-          victim_collision: 27
-          success: 173
+          success: 198
+          victim_collision: 2
       adjacent_exit:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.463563575946109
+        alignment_error_deg: 3.000190945551935
         reverse_changes: 0.44
         terminations:
           success: 200
@@ -451,19 +443,31 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.497490314715263
+        alignment_error_deg: 2.8915900825365464
         reverse_changes: 0.44
         terminations:
           success: 200
     net_arch:
     - 256
     - 256
-    training: PPO from the weights of policies/victim_family.zip
+    training: 'imitation then PPO: victim v2''s behaviour-cloned weights (policies/victim_family.zip),
+      PPO stage 1 (configs/victim_rl.yaml, 1,001,472 steps), PPO stage 2 (configs/victim_rl_stage2.yaml,
+      1,501,184 steps, this entry''s command, run at the commit where policies/victim_rl.zip was stage
+      1)'
     method:
-      init: policies/victim_family.zip
-      ppo_fine_tuning_steps_run: 1000000
-      ppo_steps_in_kept_weights: 1001472
-      kept_checkpoint: the last weights, after 1001472 PPO steps
+      init: policies/victim_rl.zip at commit 7481c47 (stage 1, sha256 ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820)
+      ppo_fine_tuning_steps_run: 1500000
+      ppo_steps_in_kept_weights: 2502656
+      kept_checkpoint: the last weights, after 2502656 PPO steps
+    stage_1:
+      sha256: ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820
+      commit: 45e0320a419c66256e37013b6c17f6c18b37798e
+      config: configs/victim_rl.yaml
+      command: advtest train victim --config configs/victim_rl.yaml --out policies/victim_rl.zip --init
+        policies/victim_family.zip
+      env_steps: 1001472
+      wall_time_s: 1291.2
+      curve: reports/training/victim_rl_stage1_curve.csv
   adversary_zero_sum_family.zip:
     sha256: af85d84f90e7bdf00a045689cec26be3006872b6e419c30e2dbcf6e301cff29d
     algorithm: PPO
