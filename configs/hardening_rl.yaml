@@ -6,7 +6,7 @@
 # advantages. Kept, by the rule of `advtest train victim --against` fixed before training: the
 # evaluated checkpoint with the best mean success against the adversaries among those with
 # nominal success >= nominal_floor.
-# `advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,none --config configs/hardening_rl.yaml --out policies/victim_hardened.zip`
+# `advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,scripted-exit,none --config configs/hardening_rl.yaml --out policies/victim_hardened.zip`
 method: ppo
 seed: 22
 n_envs: 2
