@@ -11,14 +11,14 @@
 # and T_block <= 0.3x of zero-sum; the bounds sit below those ratios to leave room for the
 # difference between a 160-episode evaluation and the study's 1000 episodes. The numbers under
 # `select` are this rule applied to that entry (the zero-sum adversary is trained first).
-# `advtest train adversary --reward safe --init policies/adversary_zero_sum.zip --config configs/adversary_safe.yaml --scenario adjacent_exit --out policies/adversary_safe.zip`
+# `advtest train adversary --reward safe --init policies/adversary_zero_sum.zip --config configs/adversary_safe.yaml --victim victim_rl --scenario adjacent_exit --out policies/adversary_safe.zip`
 seed: 12
 vec_env: batched
 n_envs: 32
 net_arch: [128, 128]
 select:
-  max_collisions_env: 0.15
-  max_block_time_steps: 4.0
+  max_collisions_env: 0.0576     # max(0.4 x 0.144, 0.05): zero-sum eval_500 collisions_env 0.144
+  max_block_time_steps: 1.2945   # max(0.25 x 5.178, 1): zero-sum eval_500 block_time_steps 5.178
 ppo:
   total_timesteps: 200000
   learning_rate: 0.0003

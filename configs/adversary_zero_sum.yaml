@@ -4,7 +4,7 @@
 # Gaussian noise on throttle and brake a fresh adversary never left its slot (400k steps). The
 # kept checkpoint is chosen by a rule fixed here, before training: the periodic evaluation with
 # the lowest victim success (the strongest attack; zero-sum has no safety bound).
-# `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --scenario adjacent_exit --out policies/adversary_zero_sum.zip`
+# `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --victim victim_rl --scenario adjacent_exit --out policies/adversary_zero_sum.zip`
 seed: 11
 vec_env: batched
 n_envs: 32

@@ -37,40 +37,41 @@ policies:
       ppo_steps_in_kept_weights: 100000
       kept_checkpoint: ppo after 100000 PPO steps
   adversary_zero_sum.zip:
-    sha256: 5cbc59ada17ed086c2bd62e15efb3dde7a928d1f636cdcf0e4fe42c2955602f4
+    sha256: a7c919bc5cf1152ba79c102c721875260263d8079808f7c92338658a14fd76e6
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 23a54251d3771f6ac58649481e99b058ac853d69
+    commit: e017c552fd78918787b52ced0cef6eda631a12b4
     env_version: 1
-    created: '2026-12-16T03:49:22+00:00'
+    created: '2026-12-16T09:00:39+00:00'
     role: adversary
     reward: zero-sum
     env_id: advtest/AdversarialParking-v1
     config: configs/adversary_zero_sum.yaml
     command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --victim
-      victim --scenario adjacent_exit --out policies/adversary_zero_sum.zip
-    victim: victim
+      victim_rl --scenario adjacent_exit --out policies/adversary_zero_sum.zip
+    victim: victim_rl
+    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
     scenario: adjacent_exit
     kept_checkpoint:
-      env_steps: 100000
+      env_steps: 200000
       rule: lowest victim success among the periodic evaluations
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 300000
     init: null
-    wall_time_s: 247.4
+    wall_time_s: 613.4
     curve: reports/training/adversary_zero_sum_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.03
+      victim_success: 0.014
       adversary_victim_contact_rate: 0.97
-      victim_collision_rate: 0.97
-      collisions_all: 1.348
-      collisions_env: 0.37
-      block_time_steps: 12.858
+      victim_collision_rate: 0.986
+      collisions_all: 1.12
+      collisions_env: 0.144
+      block_time_steps: 5.178
       timeout_rate: 0.0
   adversary_safe.zip:
     sha256: efe371aed6fd448b87a199f4d1dad5a54f9a4358b0c9fbd36b444393e57c8c6c
@@ -504,3 +505,4 @@ policies:
       collisions_env: 11.82
       block_time_steps: 151.808
       timeout_rate: 0.534
+    victim_sha256: ddfa5bdf63f111503e472733d559d73cd8728bec85c62422030fc7efa9f99d36
