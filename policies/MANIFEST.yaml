@@ -74,40 +74,42 @@ policies:
       block_time_steps: 5.178
       timeout_rate: 0.0
   adversary_safe.zip:
-    sha256: efe371aed6fd448b87a199f4d1dad5a54f9a4358b0c9fbd36b444393e57c8c6c
+    sha256: 911d3e90c381965d998db6ee9149c677303ccb9df1d52f3cf9fdaf6d09b3cd2f
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 24950f5e6545d80c07699810d1cf64a2e832c7ea
+    commit: 1d0b870444e7d6d422967041bc7d408d1c52e28c
     env_version: 1
-    created: '2026-12-16T03:54:10+00:00'
+    created: '2026-12-16T09:04:52+00:00'
     role: adversary
     reward: safe
     env_id: advtest/AdversarialParking-v1
     config: configs/adversary_safe.yaml
-    command: advtest train adversary --reward safe --config configs/adversary_safe.yaml --victim victim
+    command: advtest train adversary --reward safe --config configs/adversary_safe.yaml --victim victim_rl
       --scenario adjacent_exit --out policies/adversary_safe.zip --init policies/adversary_zero_sum.zip
-    victim: victim
+    victim: victim_rl
+    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
     scenario: adjacent_exit
     kept_checkpoint:
-      env_steps: 20000
-      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.15
+      env_steps: 200000
+      rule: 'last checkpoint: no periodic evaluation was within collisions_env <= 0.0576 and block_time_steps
+        <= 1.2945'
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 200000
     init: policies/adversary_zero_sum.zip
-    wall_time_s: 185.1
+    wall_time_s: 186.2
     curve: reports/training/adversary_safe_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.19
-      adversary_victim_contact_rate: 0.8
-      victim_collision_rate: 0.81
-      collisions_all: 0.802
-      collisions_env: 0.002
-      block_time_steps: 12.756
+      victim_success: 0.278
+      adversary_victim_contact_rate: 0.72
+      victim_collision_rate: 0.722
+      collisions_all: 0.74
+      collisions_env: 0.008
+      block_time_steps: 1.574
       timeout_rate: 0.0
   victim_family.zip:
     sha256: 71b7d094e998472e9ad35ff9eed087aa3d7c0ab979e19bb263288e70b7708fce

@@ -223,8 +223,8 @@ def test_manifest_with_another_sha_is_refused(shipped: Path, tmp_path: Path,
     _write_manifest(shipped, "0" * 64)
     with pytest.raises(PolicyError, match=r"sha256 [0-9a-f]{12}\.\.\. does not match .*000000"):
         load_policy("victim", victim_observation_space(), action_space())
-    assert main(["run", "nominal", "--episodes", "1", "--workers", "1", "--out",
-                 str(tmp_path / "run"), "--no-progress"]) == 1
+    assert main(["run", "nominal", "--victim", "victim", "--episodes", "1", "--workers", "1",
+                 "--out", str(tmp_path / "run"), "--no-progress"]) == 1
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "does not match MANIFEST.yaml" in line
     assert not (tmp_path / "run").exists()

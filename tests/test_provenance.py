@@ -10,6 +10,7 @@ import pytest
 from advtest import provenance
 from advtest.cli import main
 from advtest.commands import study as study_commands
+from advtest.paths import DEFAULT_VICTIM
 from advtest.provenance import DirtyTreeError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,7 +97,7 @@ def test_publish_writes_the_committed_report_with_notes_and_the_clean_commit(
     (kw,) = played
     assert kw["out"] == repo / "reports" / "study"
     assert kw["notes"] == repo / "docs" / "study_notes.md"
-    assert kw["publish"] is True and kw["victim"] == "victim"
+    assert kw["publish"] is True and kw["victim"] == DEFAULT_VICTIM == "victim_rl"
     assert kw["extra_provenance"] == {"git_commit": _git(repo, "rev-parse", "HEAD")}
     assert (kw["episodes"], kw["seed"]) == (7, 3)
     (repo / "docs" / "study_notes.md").unlink()
