@@ -17,7 +17,7 @@ adversary_weight: 1.0
 nominal_floor: 0.97
 adversary_config: configs/adversary_harden_round.yaml
 ppo:
-  total_timesteps: 600000
+  total_timesteps: 300000     # what fits this session's wall time on a shared 2-core machine
   learning_rate: 0.0001
   n_steps: 2048
   batch_size: 512
@@ -29,5 +29,5 @@ ppo:
   log_std_init: -1.6
 eval:
   episodes: 100
-  every: 100000
+  every: 50000
   final_episodes: 500
