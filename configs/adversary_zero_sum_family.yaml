@@ -1,13 +1,13 @@
 # The generalist zero-sum adversary (R_A = -R_V): the zero-sum recipe (adversary_zero_sum.yaml)
 # trained over the attack family (scenarios/attack_family: every lot-family member with the
 # neighbour next to the target pulling out), each episode's member drawn uniformly, against the
-# shipped victim. Twice the steps of the one-lot recipe, for seven lots. The rest as there: on the
+# study victim (victim_rl since study v2). Twice the steps of the one-lot recipe, for seven lots. The rest as there: on the
 # rigid-body world (env version 1), with the batched training env (one process, B matches).
 # Exploration is gSDE (state-dependent noise resampled every 16 steps, 1.6 s): with per-step
 # Gaussian noise on throttle and brake a fresh adversary never left its slot (400k steps). The
 # kept checkpoint is chosen by a rule fixed here, before training: the periodic evaluation with
 # the lowest victim success (the strongest attack; zero-sum has no safety bound).
-# `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_family.yaml --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip`
+# `advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_family.yaml --victim victim_rl --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip`
 seed: 11
 vec_env: batched
 n_envs: 32
