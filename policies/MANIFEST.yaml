@@ -508,3 +508,39 @@ policies:
       block_time_steps: 151.808
       timeout_rate: 0.534
     victim_sha256: ddfa5bdf63f111503e472733d559d73cd8728bec85c62422030fc7efa9f99d36
+  victim_hardened.zip:
+    sha256: cb11ef5ca6998081ed0cb5efbc341327b5a71f6b1591bd8213dbad5c53f07b82
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: 3a1c8d1767c4f9af57ceba81c31c9e4288c16967
+    env_version: 1
+    created: '2026-12-16T09:32:47+00:00'
+    role: victim
+    env_id: advtest/Parking-v1
+    command: advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,scripted-exit,none
+      --config configs/hardening_rl.yaml --out policies/victim_hardened.zip
+    init: policies/victim_rl.zip
+    against:
+    - safe
+    - zero-sum
+    - random
+    - scripted-exit
+    - none
+    config: configs/hardening_rl.yaml
+    method: ppo
+    env_steps: 300000
+    wall_time_s: 1102.5
+    net_arch:
+    - 256
+    - 256
+    curve: reports/training/victim_hardened_curve.csv
+    eval_500:
+      safe: 0.308
+      zero-sum: 0.072
+      random: 0.626
+      scripted-exit: 0.646
+      none: 1.0
+    kept_checkpoint: 'the evaluation with the best mean success against the adversaries among those with
+      nominal >= 0.97 (100 episodes per condition every 50k steps): 100k of 300k PPO steps'
