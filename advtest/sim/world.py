@@ -37,6 +37,8 @@ from enum import IntEnum
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
+
 
 from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
@@ -90,7 +92,8 @@ def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
 class _Car:
     """A vehicle's rigid body, its control body and the joints between them."""
 
-    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius")
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c",
+                 "_cmd")
 
     def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
                  index: int | None) -> None:
@@ -118,6 +121,12 @@ class _Car:
         gear.max_bias = 0.0
         gear.max_force = TYRE_MU * CAR_MASS_KG * GRAVITY_M_S2 * p.length_m / 2.0
         space.add(self.body, self.shape, self.control, pivot, gear)
+        # The hot loop reads and writes the bodies through chipmunk's C functions (what pymunk's
+        # properties call, without building a Vec2d or going through the attribute hooks), and
+        # keeps the control body's velocity as last set (a kinematic body's velocity is only
+        # ever what it was given): the same numbers, several times cheaper per access.
+        self._b, self._c = self.body._body, self.control._body
+        self._cmd = (0.0, 0.0, 0.0)
 
     def drive(self, fraction: float, span_s: float) -> None:
         """Command the bicycle's motion at ``fraction`` of the period for the next ``span_s``.
@@ -130,36 +139,38 @@ class _Car:
         v = self.vehicle
         speed = v.v_start_m_s + (v.v_end_m_s - v.v_start_m_s) * fraction
         omega = v.yaw_rate(speed)
-        heading = self.body.angle + 0.5 * omega * span_s
+        heading = _cp.cpBodyGetAngle(self._b) + 0.5 * omega * span_s
         c, s = math.cos(heading), math.sin(heading)
         d = v.params.rear_axle_to_centre_m
         velocity = (speed * c - omega * d * s, speed * s + omega * d * c)
-        body, control = self.body, self.control
         # pymunk moves a body with the velocity of the previous step's solve before it solves
         # the joints again. An undisturbed car (moving exactly as last commanded: no contact
         # acted on it) takes the new command at once, so that free driving is the bicycle
         # model's path; a disturbed one is pulled towards it by the force-bounded joints.
         if self.undisturbed():
-            body.velocity = velocity
-            body.angular_velocity = omega
-        control.velocity = velocity
-        control.angular_velocity = omega
+            _cp.cpBodySetVelocity(self._b, velocity)
+            _cp.cpBodySetAngularVelocity(self._b, omega)
+        _cp.cpBodySetVelocity(self._c, velocity)
+        _cp.cpBodySetAngularVelocity(self._c, omega)
+        self._cmd = (velocity[0], velocity[1], omega)
 
     def undisturbed(self) -> bool:
         """Whether the body moves exactly as last commanded (no contact acted on it)."""
-        bv, cv = self.body.velocity, self.control.velocity
-        return (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
-                and abs(self.body.angular_velocity - self.control.angular_velocity) < 1e-6)
+        bv = _cp.cpBodyGetVelocity(self._b)
+        cx, cy, cw = self._cmd
+        return (abs(bv.x - cx) < 1e-6 and abs(bv.y - cy) < 1e-6
+                and abs(_cp.cpBodyGetAngularVelocity(self._b) - cw) < 1e-6)
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
-        body, state = self.body, self.vehicle.state
-        x, y = body.position
-        self.vehicle.set_centre(x, y, body.angle)
-        c, s = math.cos(body.angle), math.sin(body.angle)
-        vx, vy = body.velocity
-        speed = vx * c + vy * s
-        omega = body.angular_velocity
+        b, state = self._b, self.vehicle.state
+        p = _cp.cpBodyGetPosition(b)
+        angle = _cp.cpBodyGetAngle(b)
+        self.vehicle.set_centre(p.x, p.y, angle)
+        c, s = math.cos(angle), math.sin(angle)
+        v = _cp.cpBodyGetVelocity(b)
+        speed = v.x * c + v.y * s
+        omega = _cp.cpBodyGetAngularVelocity(b)
         if self.undisturbed():
             # Undisturbed: the car is where the bicycle model put it, at the period's end speed
             # (the control velocity was the mid-period one).
@@ -319,13 +330,13 @@ class World:
         dt = self.dt_s
         # The fastest point of each car: its commanded or actual (after an impact) linear speed
         # plus what a spin adds at its corners.
-        speeds = []
+        speeds, centres = [], []
         for car in self._cars:
-            body = car.body
-            vx, vy = body.velocity
+            v = _cp.cpBodyGetVelocity(car._b)
             linear = max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s),
-                         math.hypot(vx, vy))
-            speeds.append(linear + abs(body.angular_velocity) * car.radius)
+                         math.hypot(v.x, v.y))
+            speeds.append(linear + abs(_cp.cpBodyGetAngularVelocity(car._b)) * car.radius)
+            centres.append(car.vehicle.centre_xy())
         closing = 0.0
         xmin, ymin, xmax, ymax = self._bounds
         margin = 0.05 + COLLISION_SLOP_M
@@ -334,7 +345,7 @@ class World:
             if own < 1e-6:
                 continue
             reach = own * dt + margin
-            x, y = car.vehicle.centre_xy()
+            x, y = centres[i]
             r = car.radius + reach
             if x - r < xmin or x + r > xmax or y - r < ymin or y + r > ymax:
                 closing = max(closing, own)
@@ -345,7 +356,7 @@ class World:
             for j, other in enumerate(self._cars):
                 if j == i:
                     continue
-                ox, oy = other.vehicle.centre_xy()
+                ox, oy = centres[j]
                 rr = r + other.radius + speeds[j] * dt
                 if (x - ox) ** 2 + (y - oy) ** 2 < rr * rr:
                     closing = max(closing, own + speeds[j])
@@ -397,7 +408,8 @@ class World:
         xmin, ymin, xmax, ymax = self._bounds
         out = []
         for car in self._cars:
-            x, y = car.body.position
+            p = _cp.cpBodyGetPosition(car._b)
+            x, y = p.x, p.y
             if not (xmin - 1e-6 <= x <= xmax + 1e-6 and ymin - 1e-6 <= y <= ymax + 1e-6):
                 out.append("victim" if car.index is None else f"adversary{car.index}")
         return out
@@ -425,8 +437,13 @@ class World:
         o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
         flat = np.abs(d) < 1e-12
         any_flat = bool(flat.any())
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv = 1.0 / (np.where(flat, 1e-12, d) if any_flat else d)
+        if any_flat:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                inv = 1.0 / np.where(flat, 1e-12, d)
+                t1 = (-half - o)[:, None] * inv
+                t2 = (half - o)[:, None] * inv
+        else:  # |d| >= 1e-12 everywhere: nothing to silence (the context costs ~1/5 of a read)
+            inv = 1.0 / d
             t1 = (-half - o)[:, None] * inv
             t2 = (half - o)[:, None] * inv
         lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
