@@ -242,7 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trust_option(p)
 
     p = sub.add_parser("bench", help="benchmarks against highway-env parking-v0")
-    p.add_argument("--quick", action="store_true")
+    p.add_argument("--quick", action="store_true", help="a shorter, noisier run")
+    p.add_argument("--pyperf", type=Path, metavar="PATH",
+                   help="also write the timings as pyperf JSON (python -m pyperf compare_to)")
+    p.add_argument("--json", type=Path, metavar="PATH", help="also write the figures as JSON")
     return parser
 
 

@@ -14,10 +14,12 @@ Figures (all single-process unless said, ``torch.set_num_threads(1)``):
 
 Timings on a shared machine are noisy, so the candidates of a ratio are measured inside one run
 and interleaved: every round runs each candidate for a short chunk (order reversed on alternate
-rounds), a rate is taken per chunk, and the reported rate and ratio are medians over rounds.
+rounds). Every chunk is a pyperf ``Run`` (seconds per step, ``loops`` = its steps), a candidate's
+rounds a pyperf ``Benchmark``; rates are pyperf's medians, and a ratio is the median over rounds
+of the per-round ratio (the two candidates of a round ran under the same load).
 
-Run ``python benchmarks/run.py [--quick] [--json out.json]`` or ``advtest bench [--quick]`` from a
-checkout; see ``benchmarks/README.md``.
+Run ``python benchmarks/run.py [--quick] [--json out.json] [--pyperf timings.json]`` or
+``advtest bench [--quick] [--pyperf timings.json]`` from a checkout; see ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import pyperf
 import torch
 import yaml
 from stable_baselines3 import PPO
@@ -93,11 +96,75 @@ class Runner:
 
 
 @dataclass
-class Rates:
-    """Per-round rates of one runner: by wall clock and by this process's CPU time."""
+class Timed:
+    """pyperf benchmarks of one candidate: seconds per step by wall clock and by CPU time.
 
-    wall: list[float]
-    cpu: list[float]
+    Each holds one pyperf ``Run`` per interleaved round, in round order (``loops`` = the
+    chunk's steps, so a raw value is the chunk's duration); the warm-up chunk is round 0's
+    warm-up.
+    """
+
+    wall: pyperf.Benchmark
+    cpu: pyperf.Benchmark
+
+    def rates(self, clock: str = "wall") -> list[float]:
+        """Steps per second of every round (``clock``: ``wall`` or ``cpu``)."""
+        return [1.0 / v for v in getattr(self, clock).get_values()]
+
+    def rate(self, clock: str = "wall") -> float:
+        """pyperf's median of the seconds per step, as steps per second."""
+        return 1.0 / getattr(self, clock).median()
+
+
+def _run(name: str, clock: str, steps: int, seconds: float, round_: int | None = None,
+         warmup: tuple[int, float] | None = None) -> pyperf.Run:
+    """A pyperf run of one timed chunk: its seconds per step, ``loops`` = its steps."""
+    metadata: dict[str, Any] = {"name": name, "unit": "second", "loops": max(steps, 1),
+                                "clock": "time.perf_counter" if clock == "wall" else
+                                "time.process_time"}
+    if round_ is not None:
+        metadata["round"] = round_
+    warmups = None if warmup is None else [(max(warmup[0], 1), warmup[1] / max(warmup[0], 1))]
+    return pyperf.Run([seconds / max(steps, 1)], warmups=warmups, metadata=metadata,
+                      collect_metadata=False)
+
+
+def single(name: str, steps: int, seconds: float) -> pyperf.Benchmark:
+    """A pyperf benchmark of one timed span (figures measured once, not interleaved)."""
+    return pyperf.Benchmark([_run(name, "wall", steps, seconds)])
+
+
+def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
+               warmup_s: float = 0.2) -> dict[str, Timed]:
+    """pyperf benchmarks of each runner, run in alternating order after a warm-up.
+
+    pyperf's own ``Runner`` times one benchmark at a time (calibration, then worker processes
+    one after the other), so it cannot put two candidates side by side under the same load;
+    the rounds are driven here and every chunk becomes a pyperf ``Run``. Each chunk is timed
+    by the wall clock and by ``time.process_time``: with other processes competing for the
+    CPUs, the CPU-time rate is what this code costs and the wall rate is what this machine
+    delivered at that moment.
+    """
+    warm = {}
+    for name, runner in runners.items():
+        cpu0 = time.process_time()
+        steps, elapsed = runner.run(warmup_s)
+        warm[name] = (steps, elapsed, max(time.process_time() - cpu0, 1e-9))
+    runs: dict[str, dict[str, list[pyperf.Run]]] = {n: {"wall": [], "cpu": []} for n in runners}
+    names = list(runners)
+    for r in range(rounds):
+        for name in names if r % 2 == 0 else reversed(names):
+            cpu0 = time.process_time()
+            steps, elapsed = runners[name].run(chunk_s)
+            cpu = max(time.process_time() - cpu0, 1e-9)
+            first = r == 0
+            w_steps, w_wall, w_cpu = warm[name]
+            runs[name]["wall"].append(_run(name, "wall", steps, elapsed, r,
+                                           (w_steps, w_wall) if first else None))
+            runs[name]["cpu"].append(_run(f"{name}.cpu", "cpu", steps, cpu, r,
+                                          (w_steps, w_cpu) if first else None))
+    return {name: Timed(pyperf.Benchmark(runs[name]["wall"]), pyperf.Benchmark(runs[name]["cpu"]))
+            for name in runners}
 
 
 class EnvRunner(Runner):
@@ -192,41 +259,21 @@ class LockstepRunner(Runner):
         return self.victim.count - before, elapsed
 
 
-def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
-               warmup_s: float = 0.2) -> dict[str, Rates]:
-    """Per-round rates (steps/s) of each runner, run in alternating order after a warm-up.
-
-    Each chunk is timed by the wall clock and by ``time.process_time``: with other processes
-    competing for the CPUs, the CPU-time rate is what this code costs and the wall rate is what
-    this machine delivered at that moment.
-    """
-    for runner in runners.values():
-        runner.run(warmup_s)
-    rates = {name: Rates([], []) for name in runners}
-    names = list(runners)
-    for r in range(rounds):
-        for name in names if r % 2 == 0 else reversed(names):
-            cpu0 = time.process_time()
-            steps, elapsed = runners[name].run(chunk_s)
-            cpu = max(time.process_time() - cpu0, 1e-9)
-            rates[name].wall.append(steps / elapsed)
-            rates[name].cpu.append(steps / cpu)
-    return rates
-
-
 def _median_ratio(num: list[float], den: list[float]) -> float:
+    """The median over rounds of the per-round ratio ``num / den`` (the side-by-side method)."""
     return statistics.median(a / b for a, b in zip(num, den, strict=True))
 
 
-def _figure(name: str, rates: Rates, unit: str = "steps/s", ratio_to: Rates | None = None,
+def _figure(name: str, timed: Timed, unit: str = "steps/s", ratio_to: Timed | None = None,
             ratio_name: str | None = None, **kw: Any) -> Figure:
     extra: dict[str, Any] = {}
     if ratio_to is not None:
-        extra = {"ratio": _median_ratio(rates.cpu, ratio_to.cpu),
-                 "ratio_wall": _median_ratio(rates.wall, ratio_to.wall), "ratio_to": ratio_name}
-    return Figure(name, statistics.median(rates.wall), unit,
-                  cpu_rate=statistics.median(rates.cpu),
-                  spread=(min(rates.wall), max(rates.wall)), **extra, **kw)
+        extra = {"ratio": _median_ratio(timed.rates("cpu"), ratio_to.rates("cpu")),
+                 "ratio_wall": _median_ratio(timed.rates(), ratio_to.rates()),
+                 "ratio_to": ratio_name}
+    wall = timed.rates()
+    return Figure(name, timed.rate(), unit, cpu_rate=timed.rate("cpu"),
+                  spread=(min(wall), max(wall)), **extra, **kw)
 
 
 # -- policies ----------------------------------------------------------------------------------
@@ -271,8 +318,8 @@ def _version(dist: str) -> str:
         return "?"
 
 
-def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
-    """Figures (a), (b), (c): the three envs interleaved in one loop."""
+def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list[Figure]:
+    """Figures (a), (b), (c): the three envs interleaved in one loop (benchmarks into ``out``)."""
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space())
     runners: dict[str, Runner] = {
@@ -284,6 +331,7 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
     if highway is not None:
         runners["highway"] = EnvRunner(highway)
     rates = interleave(runners, rounds, chunk_s)
+    out.extend(b for t in rates.values() for b in (t.wall, t.cpu))
     figures = []
     if highway is None:
         figures.append(Figure("highway", None, "steps/s", note=highway_note))
@@ -301,8 +349,9 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
     return figures
 
 
-def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Figure]:
-    """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved."""
+def bench_lockstep(rounds: int, chunk_s: float, out: list[pyperf.Benchmark],
+                   n_layouts: int = 32) -> list[Figure]:
+    """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved (into ``out``)."""
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space(), seed=0)
     adversary, adversary_label = policy_or_stand_in(
@@ -314,6 +363,7 @@ def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Fig
         "lockstep_b1": LockstepRunner(layouts, victim, adversary, batch=1),
     }
     rates = interleave(runners, rounds, chunk_s)
+    out.extend(b for t in rates.values() for b in (t.wall, t.cpu))
     note = (f"scenario {ADVERSARY_SCENARIO}, victim: {victim_label}, "
             f"adversary: {adversary_label}")
     return [
@@ -335,7 +385,7 @@ def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
     return ppo, list(cfg.get("net_arch", [256, 256]))
 
 
-def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
+def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) -> Figure:
     """Figure (e): SB3 PPO learning on Parking-v0 with ``n_envs`` SubprocVecEnv workers."""
     ppo, arch = _victim_ppo_config()
     log_std = ppo.pop("log_std_init")
@@ -371,6 +421,7 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
         elapsed = time.perf_counter() - start
     finally:
         vec.close()
+    out.append(single("ppo_train", total, elapsed))
     return Figure("ppo_train", total / elapsed, "env steps/s",
                   note=f"{total} steps, {n_envs} SubprocVecEnv, net {arch}, n_steps "
                        f"{ppo['n_steps']}, {ppo['n_epochs']} epochs; rollouts alone "
@@ -378,7 +429,7 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
                        f"{100 * (1 - timer.rollout_s / elapsed):.0f}% of the time")
 
 
-def bench_attack(total_steps: int) -> Figure:
+def bench_attack(total_steps: int, out: list[pyperf.Benchmark]) -> Figure:
     """PPO adversary training as ``advtest attack`` runs it.
 
     The batched env (one process, 32 matches, one victim forward pass per step) with the
@@ -403,6 +454,7 @@ def bench_attack(total_steps: int) -> Figure:
     start = time.perf_counter()
     model.learn(total_timesteps=total)
     elapsed = time.perf_counter() - start
+    out.append(single("attack_train", total, elapsed))
     return Figure("attack_train", total / elapsed, "env steps/s",
                   note=f"{total} steps, batched env of {cfg['n_envs']} matches, net {arch}, "
                        f"n_steps {p['n_steps']}, {p['n_epochs']} epochs, gSDE; goal >= 10,000; "
@@ -439,7 +491,8 @@ def _timed_run(adversary: str, episodes: int, workers: int, seed: int = 0) -> tu
     return wall, sum(r.steps for r in outcome.records)
 
 
-def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
+def bench_runs(highway_rate: float | None, quick: bool,
+               out: list[pyperf.Benchmark]) -> list[Figure]:
     """Closed-loop ``advtest run`` (victim vs zero-sum adversary): throughput and scaling.
 
     Wall-clock figures (several processes): the ratio to highway-env is against its wall rate
@@ -457,17 +510,20 @@ def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
     small, large = (32, 128) if quick else (250, 1000)
     figures = []
     wall2, steps2 = _timed_run(adversary, large, 2)
+    out.append(single("run_2w", steps2, wall2))
     rate2 = steps2 / wall2
     ratio = rate2 / highway_rate if highway_rate else None
     figures.append(Figure("run_2w", rate2, "sim steps/s", ratio=ratio, ratio_wall=ratio,
-                          ratio_to="highway" if ratio else None, target=20.0,
+                          ratio_to="highway" if ratio else None, target=200.0,
                           note=f"advtest run {ADVERSARY_SCENARIO}, {large} episodes, 2 workers, "
                                f"{label}; wall {wall2:.1f} s"))
     wall1, steps1 = _timed_run(adversary, large, 1)
+    out.append(single("run_1w", steps1, wall1))
     figures.append(Figure("run_1w", steps1 / wall1, "sim steps/s", ratio=wall1 / wall2,
                           ratio_to="(1w/2w wall time)",
                           note=f"same run, 1 worker; wall {wall1:.1f} s"))
     walls, stepss = _timed_run(adversary, small, 2)
+    out.append(single("run_small", stepss, walls))
     figures.append(Figure("run_small", stepss / walls, "sim steps/s",
                           ratio=(wall2 / walls) / (large / small),
                           ratio_to=f"(wall per episode {large} vs {small})",
@@ -481,23 +537,33 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     """Run every figure; ``quick`` shortens each (for CI smoke runs: noisier).
 
     Returns:
-        ``{"quick", "machine", "wall_s", "figures": {name: Figure as dict}}``.
+        ``{"quick", "machine", "rounds", "chunk_s", "wall_s", "figures": {name: Figure as
+        dict}, "pyperf": pyperf.BenchmarkSuite}``: the suite holds every timing in seconds per
+        step (one run per interleaved round; ``name.cpu`` by CPU time), for ``python -m pyperf
+        compare_to`` between two invocations.
     """
     torch.set_num_threads(1)
     rounds, chunk_s = (3, 0.3) if quick else (6, 0.6)
     start = time.perf_counter()
-    figures = [*bench_envs(rounds, chunk_s), *bench_lockstep(rounds, chunk_s)]
-    figures.append(bench_ppo(4096 if quick else 8192))
-    figures.append(bench_attack(8192 if quick else 32768))
+    timings: list[pyperf.Benchmark] = []
+    figures = [*bench_envs(rounds, chunk_s, timings), *bench_lockstep(rounds, chunk_s, timings)]
+    figures.append(bench_ppo(4096 if quick else 8192, timings))
+    figures.append(bench_attack(8192 if quick else 32768, timings))
     highway = next((f for f in figures if f.name == "highway"), None)
-    figures.extend(bench_runs(highway.rate if highway else None, quick))
+    figures.extend(bench_runs(highway.rate if highway else None, quick, timings))
+    m = machine()
+    for bench in timings:  # what pyperf's own metadata collection would say, the cheap part
+        bench.update_metadata({"cpu_count": m["cpu_count"], "python_version": m["python"],
+                               "platform": m["platform"],
+                               "load_avg_1min": float(m["load_avg_1_5_15"][0])})
     return {
         "quick": quick,
-        "machine": machine(),
+        "machine": m,
         "rounds": rounds,
         "chunk_s": chunk_s,
         "wall_s": round(time.perf_counter() - start, 1),
         "figures": {f.name: asdict(f) for f in figures},
+        "pyperf": pyperf.BenchmarkSuite(timings),
     }
 
 
@@ -533,12 +599,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     """CLI: print the table; ``--json PATH`` also writes the raw result."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter, noisier run")
-    parser.add_argument("--json", type=Path, help="write the result as JSON here")
+    parser.add_argument("--json", type=Path, help="write the figures as JSON here")
+    parser.add_argument("--pyperf", type=Path, metavar="PATH",
+                        help="write the timings as a pyperf JSON file (python -m pyperf "
+                             "compare_to A.json B.json compares two runs)")
     args = parser.parse_args(argv)
     result = run_benchmarks(quick=args.quick)
     print(format_table(result))
+    suite = result.pop("pyperf")
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    if args.pyperf:
+        suite.dump(str(args.pyperf), replace=True)
     return 0
 
 

@@ -1,4 +1,4 @@
-"""``advtest bench [--quick]``: the throughput benchmarks of a checkout's ``benchmarks/suite.py``.
+"""``advtest bench [--quick] [--pyperf PATH]``: the throughput benchmarks of a checkout's ``benchmarks/suite.py``.
 
 The suite is not part of the package (it compares against highway-env, an optional extra, and
 times the package from outside): this command loads it from the checkout the package runs from,
@@ -37,11 +37,20 @@ def load_suite(root: Path = REPO_ROOT) -> ModuleType:
     return module
 
 
-def bench_command(*, quick: bool = False) -> int:
-    """Print the benchmark table (``quick``: a shorter, noisier run)."""
-    return load_suite().main(["--quick"] if quick else [])
+def bench_command(*, quick: bool = False, pyperf: Path | None = None,
+                  json_out: Path | None = None) -> int:
+    """Print the benchmark table (``quick``: a shorter, noisier run).
+
+    ``pyperf``: also write the timings as a pyperf JSON file; ``json_out``: the figures as JSON.
+    """
+    argv = ["--quick"] if quick else []
+    if pyperf is not None:
+        argv += ["--pyperf", str(pyperf)]
+    if json_out is not None:
+        argv += ["--json", str(json_out)]
+    return load_suite().main(argv)
 
 
 def from_args(args: argparse.Namespace) -> int:
-    """``advtest bench [--quick]``."""
-    return bench_command(quick=args.quick)
+    """``advtest bench [--quick] [--pyperf PATH] [--json PATH]``."""
+    return bench_command(quick=args.quick, pyperf=args.pyperf, json_out=args.json)

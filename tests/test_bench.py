@@ -1,0 +1,87 @@
+"""The benchmark suite's timing: interleaved rounds recorded as pyperf runs, side-by-side ratios."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pyperf = pytest.importorskip("pyperf")
+
+from advtest.commands.bench import load_suite  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+class Busy:
+    """Busy-waits ``chunk_s`` and reports ``per_s`` steps per second of it (CPU and wall)."""
+
+    def __init__(self, per_s: float, calls: list[str], name: str) -> None:
+        self.per_s, self.calls, self.name = per_s, calls, name
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        self.calls.append(self.name)
+        start = time.perf_counter()
+        while time.perf_counter() - start < chunk_s:
+            pass
+        elapsed = time.perf_counter() - start
+        return round(self.per_s * elapsed), elapsed
+
+
+@pytest.fixture(scope="module")
+def suite():
+    return load_suite(ROOT)
+
+
+def test_interleaved_rounds_become_pyperf_runs_in_alternating_order(suite):
+    calls: list[str] = []
+    runners = {"a": Busy(1000.0, calls, "a"), "b": Busy(3000.0, calls, "b")}
+    timed = suite.interleave(runners, rounds=4, chunk_s=0.03, warmup_s=0.01)
+    # warm-up a, b; then rounds a b, b a, a b, b a
+    assert calls == ["a", "b", "a", "b", "b", "a", "a", "b", "b", "a"]
+    wall = timed["a"].wall
+    assert isinstance(wall, pyperf.Benchmark) and wall.get_name() == "a"
+    assert timed["a"].cpu.get_name() == "a.cpu"
+    runs = wall.get_runs()
+    assert [r.get_metadata()["round"] for r in runs] == [0, 1, 2, 3]
+    assert runs[0].warmups and not runs[1].warmups
+    # one value per round: seconds per step; loops = the chunk's steps
+    assert all(len(r.values) == 1 for r in runs)
+    assert runs[0].get_metadata()["loops"] == pytest.approx(30, abs=3)
+    assert timed["a"].rate() == pytest.approx(1000.0, rel=0.05)
+    assert timed["b"].rate() == pytest.approx(3000.0, rel=0.05)
+    figure = suite._figure("b", timed["b"], ratio_to=timed["a"], ratio_name="a")
+    assert figure.ratio == pytest.approx(3.0, rel=0.25)  # CPU-time ratio (load-sensitive)
+    assert figure.ratio_wall == pytest.approx(3.0, rel=0.05)
+    lo, hi = figure.spread
+    assert lo <= figure.rate <= hi
+
+
+def test_median_ratio_pairs_rounds(suite):
+    # the side-by-side method: ratios within a round, then the median (not a ratio of medians)
+    assert suite._median_ratio([10.0, 1.0, 4.0], [5.0, 1.0, 1.0]) == 2.0
+
+
+def test_table_shape_and_pyperf_file_for_compare_to(suite, tmp_path):
+    calls: list[str] = []
+    timings = []
+    figures = []
+    for name, rate in (("one", 2000.0), ("two", 1000.0)):
+        timed = suite.interleave({"x": Busy(rate, calls, "x")}, rounds=3, chunk_s=0.02,
+                                 warmup_s=0.01)
+        timings.extend([timed["x"].wall, timed["x"].cpu])
+        figures.append(suite._figure("x", timed["x"]))
+        suite.pyperf.BenchmarkSuite(timings[-2:]).dump(str(tmp_path / f"{name}.json"))
+    result = {"machine": suite.machine(), "rounds": 3, "chunk_s": 0.02, "wall_s": 1.0,
+              "figures": {f"x{i}": {**vars(f), "name": f"x{i}"} for i, f in enumerate(figures)}}
+    table = suite.format_table(result).splitlines()
+    assert table[0].split()[:3] == ["figure", "wall", "rate"]
+    assert [line.split()[0] for line in table[1:3]] == ["x0", "x1"]
+    assert table[3].startswith("machine:")
+    out = subprocess.run([sys.executable, "-m", "pyperf", "compare_to", "--quiet",
+                          str(tmp_path / "one.json"), str(tmp_path / "two.json")],
+                         capture_output=True, text=True, check=True).stdout
+    assert "x:" in out and "slower" in out, out
