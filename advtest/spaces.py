@@ -62,7 +62,11 @@ def to_controls(action: Sequence[float] | np.ndarray | None) -> tuple[float, flo
     """
     if action is None or len(action) == 0:
         return 0.0, 1.0, 0.0, 0.0
-    a0, a1, a2, a3 = (min(max(float(v), -1.0), 1.0) for v in action[:4])
+    if isinstance(action, np.ndarray) and action.dtype.kind == "f":
+        values = action[:4].tolist()  # the same Python floats as float(v), at a fraction
+    else:
+        values = [float(v) for v in action[:4]]
+    a0, a1, a2, a3 = (min(max(v, -1.0), 1.0) for v in values)
     return max(a0, 0.0), max(a1, 0.0), a2, 1.0 if a3 > 0.0 else 0.0
 
 

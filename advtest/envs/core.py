@@ -234,7 +234,7 @@ class Match:
         )
 
     # -- observations ----------------------------------------------------------------------
-    def _victim_frame(self) -> np.ndarray:
+    def _victim_frame(self, ranges: np.ndarray | None = None) -> np.ndarray:
         v = self.world.victim
         s, p = v.state, v.params
         x, y = v.centre_xy()
@@ -249,7 +249,7 @@ class Match:
         frame[5] = s.steer_rad / p.max_steer_rad
         frame[6] = 1.0 if s.reverse else 0.0
         frame[7] = self._alignment_sign
-        frame[8:] = self.world.victim_ranges() / RANGE_MAX_M
+        frame[8:] = (self.world.victim_ranges() if ranges is None else ranges) / RANGE_MAX_M
         return frame
 
     def _adversary_frame(self, index: int) -> np.ndarray:
@@ -286,8 +286,15 @@ class Match:
         self,
         victim_action: Sequence[float] | np.ndarray | None,
         adversary_actions: Sequence[Sequence[float] | np.ndarray | None] = (),
+        *,
+        defer_victim_frame: bool = False,
     ) -> StepOutcome:
-        """Advance one control step and update observations, reward and tallies."""
+        """Advance one control step and update observations, reward and tallies.
+
+        ``defer_victim_frame``: leave the victim's new frame to ``push_victim_frame`` (a
+        batched caller computes the range readings of many matches at once,
+        ``advtest.sim.world.victim_ranges_batch``); it must be called before the next step.
+        """
         if self.done:
             raise RuntimeError("step() called on a finished match; build a new one")
         gears_before = self.world.victim.state.reverse_changes
@@ -343,7 +350,8 @@ class Match:
         elif self.steps >= self.max_steps:
             truncated, termination = True, "timeout"
 
-        self.victim_stack.push(self._victim_frame())
+        if not defer_victim_frame:
+            self.victim_stack.push(self._victim_frame())
         for i, stack in enumerate(self.adversary_stacks):
             stack.push(self._adversary_frame(i))
         self._record_poses()
@@ -359,6 +367,13 @@ class Match:
             truncated=truncated,
             termination=termination,
         )
+
+    def push_victim_frame(self, ranges: np.ndarray) -> None:
+        """Push the victim frame a ``step(..., defer_victim_frame=True)`` left out.
+
+        ``ranges``: this world's ``victim_ranges()`` now (as ``victim_ranges_batch`` gives).
+        """
+        self.victim_stack.push(self._victim_frame(ranges))
 
     def _note_contacts(self) -> None:
         t_s = round(self.steps * self.layout.episode.dt_s, 3)

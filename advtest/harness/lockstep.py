@@ -14,6 +14,7 @@ import numpy as np
 from advtest.envs.core import Match
 from advtest.envs.state_obs import observation_mode, state_observation
 from advtest.scenario.layout import Layout
+from advtest.sim.world import victim_ranges_batch
 from advtest.spaces import (
     ACTION_HIGH,
     ACTION_LOW,
@@ -91,7 +92,8 @@ def play_lockstep(
             for (i, _), row in zip(rows_of, rows, strict=True):
                 adv_actions_of.setdefault(i, []).append(row)
         still: list[tuple[Any, Match]] = []
-        for i, (key, match) in enumerate(active):
+        stepped: list[Match] = []
+        for i, (_, match) in enumerate(active):
             action = v_act[i]
             adv_actions = adv_actions_of.get(i, [])
             fault = _fault(action, "victim")
@@ -100,7 +102,13 @@ def play_lockstep(
             if fault:
                 match.fault(fault)
             else:
-                match.step(action, adv_actions)
+                match.step(action, adv_actions, defer_victim_frame=True)
+                stepped.append(match)
+        # The victims' range sensors of every stepped match at once (the same numbers).
+        for match, ranges in zip(stepped, victim_ranges_batch([m.world for m in stepped]),
+                                 strict=True):
+            match.push_victim_frame(ranges)
+        for key, match in active:
             if match.done:
                 yield Finished(key, match)
             else:

@@ -84,7 +84,8 @@ class Vehicle:
 
     def __init__(self, params: VehicleParams, start: Pose) -> None:
         self.params = params
-        d = params.rear_axle_to_centre_m
+        #: ``params.rear_axle_to_centre_m``, read on every pose query (a property: kept here).
+        self._d = d = params.rear_axle_to_centre_m
         self.state = VehicleState(
             rear_x_m=start.x_m - d * math.cos(start.heading_rad),
             rear_y_m=start.y_m - d * math.sin(start.heading_rad),
@@ -96,7 +97,7 @@ class Vehicle:
 
     def centre_pose(self) -> Pose:
         """The geometric centre and heading."""
-        s, d = self.state, self.params.rear_axle_to_centre_m
+        s, d = self.state, self._d
         return Pose(
             s.rear_x_m + d * math.cos(s.heading_rad),
             s.rear_y_m + d * math.sin(s.heading_rad),
@@ -105,7 +106,7 @@ class Vehicle:
 
     def centre_xy(self) -> tuple[float, float]:
         """The geometric centre, without building a Pose."""
-        s, d = self.state, self.params.rear_axle_to_centre_m
+        s, d = self.state, self._d
         return (
             s.rear_x_m + d * math.cos(s.heading_rad),
             s.rear_y_m + d * math.sin(s.heading_rad),
@@ -113,7 +114,7 @@ class Vehicle:
 
     def set_centre(self, x_m: float, y_m: float, heading_rad: float) -> None:
         """Move the rear-axle pose so that the centre is at ``(x_m, y_m)`` (synced from physics)."""
-        d = self.params.rear_axle_to_centre_m
+        d = self._d
         s = self.state
         s.heading_rad = wrap_angle(heading_rad)
         s.rear_x_m = x_m - d * math.cos(s.heading_rad)

@@ -141,7 +141,7 @@ class _Car:
         omega = v.yaw_rate(speed)
         heading = _cp.cpBodyGetAngle(self._b) + 0.5 * omega * span_s
         c, s = math.cos(heading), math.sin(heading)
-        d = v.params.rear_axle_to_centre_m
+        d = v._d
         velocity = (speed * c - omega * d * s, speed * s + omega * d * c)
         # pymunk moves a body with the velocity of the previous step's solve before it solves
         # the joints again. An undisturbed car (moving exactly as last commanded: no contact
@@ -420,7 +420,19 @@ class World:
 
         Same result as ``RangeSensor.read`` over the scene's boxes, computed as two small
         matrix products over cached box axes (only the adversaries' rows change per step).
+        ``victim_ranges_batch`` computes the same for many worlds at once.
         """
+        axes, axis_dot_centre, half, base, x, y, c, s = self._sensor_state()
+        n_boxes = len(self._centres)
+        if n_boxes == 0:
+            return np.full(self.sensor.n_rays, self.sensor.max_range_m, dtype=np.float32)
+        d = axes @ (base @ np.array(((c, s), (-s, c)))).T  # (2B, R) ray directions per axis
+        o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
+        return _slab_ranges(d, o, half, n_boxes, self.sensor.max_range_m)
+
+    def _sensor_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float,
+                                     float, float, float]:
+        """The cached box axes with the adversaries' rows updated; the victim's x, y, cos, sin."""
         axes, axis_dot_centre, half, base = self._sensor_axes()
         n_static, n_boxes = len(self._static_boxes), len(self._centres)
         for j, adversary in enumerate(self.adversaries):
@@ -429,35 +441,9 @@ class World:
             k, m = n_static + j, n_boxes + n_static + j
             axes[k, 0], axes[k, 1], axes[m, 0], axes[m, 1] = c, s, -s, c
             axis_dot_centre[k], axis_dot_centre[m] = c * x + s * y, -s * x + c * y
-        if n_boxes == 0:
-            return np.full(self.sensor.n_rays, self.sensor.max_range_m, dtype=np.float32)
         x, y = self.victim.centre_xy()
         c, s = math.cos(self.victim.state.heading_rad), math.sin(self.victim.state.heading_rad)
-        d = axes @ (base @ np.array(((c, s), (-s, c)))).T  # (2B, R) ray directions per axis
-        o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
-        flat = np.abs(d) < 1e-12
-        any_flat = bool(flat.any())
-        if any_flat:
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                inv = 1.0 / np.where(flat, 1e-12, d)
-                t1 = (-half - o)[:, None] * inv
-                t2 = (half - o)[:, None] * inv
-        else:  # |d| >= 1e-12 everywhere: nothing to silence (the context costs ~1/5 of a read)
-            inv = 1.0 / d
-            t1 = (-half - o)[:, None] * inv
-            t2 = (half - o)[:, None] * inv
-        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-        if any_flat:
-            # An axis-parallel ray crosses that slab always (origin inside it) or never.
-            inside = np.broadcast_to((np.abs(o) <= half)[:, None], d.shape)
-            lo[flat] = np.where(inside[flat], -np.inf, np.inf)
-            hi[flat] = np.inf
-        t_near = lo.reshape(2, n_boxes, -1).max(axis=0)
-        t_far = hi.reshape(2, n_boxes, -1).min(axis=0)
-        t_hit = np.maximum(t_near, 0.0)
-        hit = (t_far >= t_hit) & (t_near < np.inf)
-        dist = np.where(hit, t_hit, np.inf).min(axis=0)
-        return np.minimum(dist, self.sensor.max_range_m).astype(np.float32)
+        return axes, axis_dot_centre, half, base, x, y, c, s
 
     def _sensor_axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         cache = getattr(self, "_axes_cache", None)
@@ -479,7 +465,19 @@ class World:
         ``rule`` overrides it: ``centre`` inside the area, or any part of its ``footprint``
         overlapping it.
         """
-        return self.in_box(vehicle, self.layout.block_area, rule or self.layout.block_rule)
+        rule = rule or self.layout.block_rule
+        if rule == "centre":  # Box.contains with the area's constants computed once
+            fast = getattr(self, "_block_centre", None)
+            if fast is None:
+                area = self.layout.block_area
+                fast = self._block_centre = (
+                    math.cos(area.heading_rad), math.sin(area.heading_rad), area.x_m, area.y_m,
+                    area.length_m / 2.0, area.width_m / 2.0)
+            c, s, bx, by, hl, hw = fast
+            x, y = vehicle.centre_xy()
+            dx, dy = x - bx, y - by
+            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+        return self.in_box(vehicle, self.layout.block_area, rule)
 
     def in_box(self, vehicle: Vehicle, b: Box, rule: str) -> bool:
         """Whether ``vehicle`` is in box ``b`` by ``rule`` (``centre`` or ``footprint``)."""
@@ -494,6 +492,72 @@ class World:
     def victim_pose(self) -> Pose:
         """The victim's centre pose."""
         return self.victim.centre_pose()
+
+
+def _slab_ranges(d: np.ndarray, o: np.ndarray, half: np.ndarray, n_boxes: int,
+                 max_range_m: float) -> np.ndarray:
+    """Ranges from ray directions ``d`` (..., 2B, R) and origins ``o`` (..., 2B) per box axis.
+
+    The slab method, element by element (so a batch of worlds gives each world's numbers
+    exactly): per box the entry and exit distances over its two axes, the nearest hit per ray.
+    """
+    flat = np.abs(d) < 1e-12
+    if flat.any():
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = 1.0 / np.where(flat, 1e-12, d)
+            t1 = (-half - o)[..., None] * inv
+            t2 = (half - o)[..., None] * inv
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+        # An axis-parallel ray crosses that slab always (origin inside it) or never.
+        inside = np.broadcast_to((np.abs(o) <= half)[..., None], d.shape)
+        lo[flat] = np.where(inside[flat], -np.inf, np.inf)
+        hi[flat] = np.inf
+    else:  # |d| >= 1e-12 everywhere: nothing to silence (the context costs ~1/5 of a read)
+        inv = 1.0 / d
+        t1 = (-half - o)[..., None] * inv
+        t2 = (half - o)[..., None] * inv
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+    shape = (*d.shape[:-2], 2, n_boxes, d.shape[-1])
+    t_near = lo.reshape(shape).max(axis=-3)
+    t_far = hi.reshape(shape).min(axis=-3)
+    t_hit = np.maximum(t_near, 0.0)
+    hit = (t_far >= t_hit) & (t_near < np.inf)
+    dist = np.where(hit, t_hit, np.inf).min(axis=-2)
+    return np.minimum(dist, max_range_m).astype(np.float32)
+
+
+def victim_ranges_batch(worlds: Sequence[World]) -> list[np.ndarray]:
+    """``[w.victim_ranges() for w in worlds]``, the same numbers, with numpy calls per group.
+
+    Worlds with the same number of boxes and the same sensor are stacked: their matrix
+    products run as one stacked ``matmul`` (each world's product is the same 2-D product as
+    on its own) and the slab arithmetic element by element over the stack.
+    """
+    out: list[np.ndarray | None] = [None] * len(worlds)
+    groups: dict[tuple[int, int, float], list[int]] = {}
+    for i, world in enumerate(worlds):
+        key = (len(world._centres), world.sensor.n_rays, world.sensor.max_range_m)
+        if key[0] == 0:
+            out[i] = world.victim_ranges()
+        else:
+            groups.setdefault(key, []).append(i)
+    for (n_boxes, _, max_range), members in groups.items():
+        if len(members) == 1:
+            out[members[0]] = worlds[members[0]].victim_ranges()
+            continue
+        states = [worlds[i]._sensor_state() for i in members]
+        axes = np.stack([st[0] for st in states])  # (W, 2B, 2)
+        offsets = np.stack([st[1] for st in states])  # (W, 2B)
+        half = np.stack([st[2] for st in states])  # (W, 2B)
+        base = states[0][3]  # (R, 2), the same rays in every world of the group
+        rot = np.array([((c, s), (-s, c)) for *_, c, s in states])  # (W, 2, 2)
+        xy = np.array([(x, y) for *_, x, y, _c, _s in states])  # (W, 2)
+        d = axes @ (base @ rot).transpose(0, 2, 1)  # (W, 2B, R)
+        o = (axes @ xy[:, :, None])[..., 0] - offsets  # (W, 2B)
+        ranges = _slab_ranges(d, o, half, n_boxes, max_range)
+        for row, i in enumerate(members):
+            out[i] = ranges[row]
+    return out  # type: ignore[return-value]
 
 
 def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, float, bool]:
