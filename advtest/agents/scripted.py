@@ -107,6 +107,14 @@ class ScriptedParker:
         }
         self._cusp_x = r
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickled (e.g. in a worker process): the path-length cache is keyed by ``id``."""
+        self.__dict__.update(state)
+        self._lengths = {
+            id(p): _polyline_length(p)
+            for p in (self._front, self._rear_forward, self._rear_reverse)
+        }
+
     # -- SB3 predict protocol --------------------------------------------------------------
     def predict(
         self,

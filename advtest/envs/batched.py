@@ -40,10 +40,14 @@ class BatchedAdversarialVecEnv(VecEnv):
         scenario: Scenario (path, shipped stem, spec or ``seed -> Layout`` factory).
         reward_mode: ``zero_sum`` or ``safe``.
         seed: Base seed of the layout draws.
+        slots: The slot number of each match in the layout draws (default ``0..B-1``); a
+            worker of ``ProcessBatchedVecEnv`` plays its share of the slots, so that the
+            matches are those of one process with all of them.
     """
 
     def __init__(self, num_envs: int, victim: Any, scenario: ScenarioLike = "adjacent_exit",
-                 reward_mode: str = "zero_sum", seed: int = 0) -> None:
+                 reward_mode: str = "zero_sum", seed: int = 0,
+                 slots: Sequence[int] | None = None) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self.render_mode = None
@@ -55,13 +59,16 @@ class BatchedAdversarialVecEnv(VecEnv):
         self._v_space = victim_observation_space()
         self._a_space = adversary_observation_space()
         self._seed = int(seed)
+        self._slots = list(range(num_envs)) if slots is None else [int(i) for i in slots]
+        if len(self._slots) != num_envs:
+            raise ValueError(f"{len(self._slots)} slots for {num_envs} matches")
         self._draws = np.zeros(num_envs, dtype=np.int64)
         self._actions: np.ndarray | None = None
         self.matches: list[Match] = [self._new_match(i) for i in range(num_envs)]
 
     # -- helpers ---------------------------------------------------------------------------
     def _new_match(self, i: int) -> Match:
-        seq = np.random.SeedSequence([self._seed, i, int(self._draws[i])])
+        seq = np.random.SeedSequence([self._seed, self._slots[i], int(self._draws[i])])
         self._draws[i] += 1
         layout = self._factory(int(seq.generate_state(1)[0] >> 1))
         if not layout.adversaries:
@@ -161,6 +168,159 @@ class BatchedAdversarialVecEnv(VecEnv):
                    **method_kwargs: Any) -> list[Any]:
         """Call a method of this vec env (once), e.g. ``set_co_policy``."""
         result = getattr(self, method_name)(*method_args, **method_kwargs)
+        return [result] * len(self._indices(indices))
+
+    def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
+        """No match is wrapped."""
+        return [False] * len(self._indices(indices))
+
+    def _indices(self, indices: Any) -> Sequence[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+
+def _worker(remote: Any, parent: Any, spec: bytes) -> None:
+    """A ``ProcessBatchedVecEnv`` worker: one ``BatchedAdversarialVecEnv`` over its slots."""
+    import cloudpickle
+
+    parent.close()
+    args, kwargs = cloudpickle.loads(spec)
+    env = BatchedAdversarialVecEnv(*args, **kwargs)
+    try:
+        while True:
+            command, payload = remote.recv()
+            if command == "step":
+                env.step_async(payload)
+                remote.send(env.step_wait())
+            elif command == "reset":
+                remote.send(env.reset())
+            elif command == "call":
+                name, call_args, call_kwargs = cloudpickle.loads(payload)
+                remote.send(getattr(env, name)(*call_args, **call_kwargs))
+            elif command == "getattr":
+                remote.send(getattr(env, payload))
+            elif command == "setattr":
+                setattr(env, *cloudpickle.loads(payload))
+                remote.send(None)
+            elif command == "close":
+                remote.send(None)
+                return
+            else:
+                raise ValueError(f"unknown command {command!r}")
+    except (EOFError, KeyboardInterrupt):
+        return
+    finally:
+        remote.close()
+
+
+class ProcessBatchedVecEnv(VecEnv):
+    """``BatchedAdversarialVecEnv`` split over worker processes (one batch of slots each).
+
+    Match ``i`` of ``B`` is the same match as in one ``BatchedAdversarialVecEnv(B, ...)`` (its
+    layouts come from its slot number), and each worker calls the victim on its own rows, so
+    the observations, rewards and infos are those of the single-process env while the worlds
+    step in parallel: on a machine with P free cores, P processes step the physics P times as
+    fast. Same arguments as ``BatchedAdversarialVecEnv`` plus ``processes``; the victim (and
+    the co-policy) must pickle (cloudpickle) and act on each row of a batch on its own, as
+    every batched caller assumes.
+    """
+
+    def __init__(self, num_envs: int, victim: Any, scenario: ScenarioLike = "adjacent_exit",
+                 reward_mode: str = "zero_sum", seed: int = 0, processes: int = 2) -> None:
+        import multiprocessing as mp
+
+        import cloudpickle  # policies may hold lambdas (SB3 depends on cloudpickle)
+
+        if not 1 <= processes <= num_envs:
+            raise ValueError(f"processes must be in 1..{num_envs}, got {processes}")
+        self.render_mode = None
+        super().__init__(num_envs, adversary_observation_space(), action_space())
+        self.reward_mode = reward_mode
+        self._parts = [part.tolist() for part in np.array_split(np.arange(num_envs), processes)]
+        method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        ctx = mp.get_context(method)
+        self._remotes, self._processes = [], []
+        for part in self._parts:
+            remote, child = ctx.Pipe()
+            spec = cloudpickle.dumps(((len(part), victim, scenario, reward_mode, seed),
+                                      {"slots": part}))
+            proc = ctx.Process(target=_worker, daemon=True, args=(child, remote, spec))
+            proc.start()
+            child.close()
+            self._remotes.append(remote)
+            self._processes.append(proc)
+        self._actions: np.ndarray | None = None
+        self._closed = False
+
+    def _all(self, command: str, payload: Any = None) -> list[Any]:
+        if command in ("call", "setattr"):
+            import cloudpickle
+
+            payload = cloudpickle.dumps(payload)
+        for remote in self._remotes:
+            remote.send((command, payload))
+        return [remote.recv() for remote in self._remotes]
+
+    def reset(self) -> np.ndarray:
+        """Observations of the current matches."""
+        return np.concatenate(self._all("reset"))
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Send each worker its rows of the actions."""
+        actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        for remote, part in zip(self._remotes, self._parts, strict=True):
+            remote.send(("step", actions[part[0]:part[-1] + 1]))
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """Gather the workers' steps, in slot order."""
+        results = [remote.recv() for remote in self._remotes]
+        obs, rewards, dones, infos = zip(*results, strict=True)
+        return (np.concatenate(obs), np.concatenate(rewards), np.concatenate(dones),
+                [info for part in infos for info in part])
+
+    def set_co_policy(self, policy: Any) -> None:
+        """The policy for adversaries 1..n of every match, in every worker."""
+        self._all("call", ("set_co_policy", (policy,), {}))
+
+    def close(self) -> None:
+        """Stop the workers."""
+        if self._closed:
+            return
+        self._closed = True
+        for remote in self._remotes:
+            try:
+                remote.send(("close", None))
+                remote.recv()
+            except (BrokenPipeError, EOFError):
+                pass
+        for proc in self._processes:
+            proc.join(timeout=5)
+
+    def seed(self, seed: int | None = None) -> list[None]:
+        """Restart every match from layouts drawn with ``seed``."""
+        self._all("call", ("seed", (seed,), {}))
+        return [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        """An attribute of the (shared) env, once per index."""
+        value = getattr(self, attr_name) if attr_name in self.__dict__ else \
+            self._all("getattr", attr_name)[0]
+        return [value] * len(self._indices(indices))
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        """Set an attribute in every worker."""
+        self._all("setattr", (attr_name, value))
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None,
+                   **method_kwargs: Any) -> list[Any]:
+        """Call a method of every worker's env (e.g. ``set_co_policy``); worker 0's result."""
+        if method_name == "set_co_policy":
+            self.set_co_policy(*method_args, **method_kwargs)
+            return [None] * len(self._indices(indices))
+        result = self._all("call", (method_name, method_args, method_kwargs))[0]
         return [result] * len(self._indices(indices))
 
     def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:

@@ -169,13 +169,20 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
 
     frozen_victim = load_policy(victim, victim_observation_space(), action_space()).predictor
     if cfg.get("vec_env", "subproc") == "batched":
-        # One process, B matches in lockstep, one victim forward pass per step (fast).
+        # B matches in lockstep, one victim forward pass per step (fast); ``env_processes``
+        # > 1 splits the matches over that many processes with the same episodes.
         from stable_baselines3.common.vec_env import VecMonitor
 
-        from advtest.envs.batched import BatchedAdversarialVecEnv
+        from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
 
-        vec = VecMonitor(BatchedAdversarialVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
-                                                  seed=seed + state["steps"]))
+        processes = int(cfg.get("env_processes", 1))
+        if processes > 1:
+            batched: Any = ProcessBatchedVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
+                                                seed=seed + state["steps"], processes=processes)
+        else:
+            batched = BatchedAdversarialVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
+                                               seed=seed + state["steps"])
+        vec = VecMonitor(batched)
     else:
         vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"],
                            seed=seed + state["steps"],
