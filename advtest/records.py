@@ -11,7 +11,7 @@ it. Reading and writing ``episodes.jsonl`` lives in :mod:`advtest.harness.record
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 Termination = Literal["success", "victim_collision", "timeout", "policy_fault"]
@@ -127,11 +127,19 @@ class EpisodeRecord:
 
         Unset optional fields (``OPTIONAL_FIELDS`` that are None) are left out.
         """
-        data = asdict(self)
+        data = self.to_dict()
         for key in OPTIONAL_FIELDS:
             if data[key] is None:
                 del data[key]
         return json.dumps(data, separators=(",", ":"), allow_nan=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a dict, in field order, the values themselves (not deep copies).
+
+        What ``dataclasses.asdict`` gives for this flat record (no field holds a dataclass),
+        without copying the trajectory's lists: for serialising and sending, not for editing.
+        """
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EpisodeRecord:

@@ -10,7 +10,12 @@ Figures (all single-process unless said, ``torch.set_num_threads(1)``):
   victim and a PPO adversary, batch 16 and batch 1, simulated steps per wall second; the ratio of
   batch 16 to batch 1;
 - ``ppo_train``: SB3 PPO (the victim config's hyper-parameters) on ``Parking-v0`` with 4
-  ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``.
+  ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``;
+- ``attack_train`` / ``attack_train_2p``: PPO adversary training as ``advtest attack`` runs it
+  (the batched env, the shipped zero-sum config), in one process and split over two, one
+  rollout and update each per round, interleaved; env steps per wall second of ``learn``;
+- ``run_2w`` / ``run_1w`` / ``run_small``: the whole ``advtest run adjacent_exit`` path (victim
+  against the zero-sum adversary), 1000 episodes on 2 and 1 workers, 250 on 2.
 
 Timings on a shared machine are noisy, so the candidates of a ratio are measured inside one run
 and interleaved: every round runs each candidate for a short chunk (order reversed on alternate
@@ -53,7 +58,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
-from advtest.envs.batched import BatchedAdversarialVecEnv
+from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
 from advtest.envs.parking import ParkingEnv
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.lockstep import play_lockstep
@@ -429,11 +434,26 @@ def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) ->
                        f"{100 * (1 - timer.rollout_s / elapsed):.0f}% of the time")
 
 
-def bench_attack(total_steps: int, out: list[pyperf.Benchmark]) -> Figure:
-    """PPO adversary training as ``advtest attack`` runs it.
+class LearnRunner(Runner):
+    """PPO learning: one rollout and its update per call (``chunk_s`` is not used)."""
 
-    The batched env (one process, 32 matches, one victim forward pass per step) with the
-    shipped zero-sum config's settings.
+    def __init__(self, model: Any, per_rollout: int) -> None:
+        self.model, self.per_rollout = model, per_rollout
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """One rollout of ``per_rollout`` env steps and the PPO update after it."""
+        start = time.perf_counter()
+        self.model.learn(total_timesteps=self.per_rollout, reset_num_timesteps=False)
+        return self.per_rollout, time.perf_counter() - start
+
+
+def bench_attack(rounds: int, out: list[pyperf.Benchmark], processes: int = 2) -> list[Figure]:
+    """PPO adversary training as ``advtest attack`` runs it, in one process and split.
+
+    The batched env (32 matches, one victim forward pass per step) with the shipped zero-sum
+    config's settings, in one process (``attack_train``) and split over ``processes`` worker
+    processes (``attack_train_<P>p``, ``env_processes: P``: the same matches); the two learn
+    one rollout each per round, interleaved, and the ratio is per round of wall rates.
     """
     torch.set_num_threads(1)
     cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
@@ -444,21 +464,39 @@ def bench_attack(total_steps: int, out: list[pyperf.Benchmark]) -> Figure:
     except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
 
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
-    vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
     arch = list(cfg["net_arch"])
-    model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
-                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                               "log_std_init": p["log_std_init"]}, **ppo_hyperparameters(p))
     per_rollout = p["n_steps"] * cfg["n_envs"]
-    total = max(1, round(total_steps / per_rollout)) * per_rollout
-    start = time.perf_counter()
-    model.learn(total_timesteps=total)
-    elapsed = time.perf_counter() - start
-    out.append(single("attack_train", total, elapsed))
-    return Figure("attack_train", total / elapsed, "env steps/s",
-                  note=f"{total} steps, batched env of {cfg['n_envs']} matches, net {arch}, "
-                       f"n_steps {p['n_steps']}, {p['n_epochs']} epochs, gSDE; goal >= 10,000; "
-                       f"{note}")
+    split_name = f"attack_train_{processes}p"
+    envs = {"attack_train": BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO,
+                                                     seed=0),
+            split_name: ProcessBatchedVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
+                                             processes=processes)}
+    runners: dict[str, Runner] = {
+        name: LearnRunner(PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
+                              policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
+                                             "log_std_init": p["log_std_init"]},
+                              **ppo_hyperparameters(p)), per_rollout)
+        for name, vec in envs.items()}
+    try:
+        timed = interleave(runners, rounds, 0.0)
+    finally:
+        for vec in envs.values():
+            vec.close()
+    out.extend(timed[n].wall for n in runners)
+    out.append(timed["attack_train"].cpu)
+    setting = (f"batched env of {cfg['n_envs']} matches, net {arch}, n_steps {p['n_steps']}, "
+               f"{p['n_epochs']} epochs, gSDE; {rounds} rounds of {per_rollout} steps")
+    split_rates = timed[split_name].rates()
+    ratio = _median_ratio(split_rates, timed["attack_train"].rates())
+    return [
+        _figure("attack_train", timed["attack_train"], "env steps/s",
+                note=f"one process, {setting}; goal >= 10,000; {note}"),
+        Figure(split_name, timed[split_name].rate(), "env steps/s", ratio=ratio,
+               ratio_wall=ratio, ratio_to="attack_train",
+               spread=(min(split_rates), max(split_rates)),
+               note=f"the same split over {processes} processes (wall rates; the ratio is of "
+                    "wall rates per round); goal >= 10,000"),
+    ]
 
 
 def machine() -> dict[str, Any]:
@@ -548,7 +586,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     timings: list[pyperf.Benchmark] = []
     figures = [*bench_envs(rounds, chunk_s, timings), *bench_lockstep(rounds, chunk_s, timings)]
     figures.append(bench_ppo(4096 if quick else 8192, timings))
-    figures.append(bench_attack(8192 if quick else 32768, timings))
+    figures.extend(bench_attack(2 if quick else 4, timings))
     highway = next((f for f in figures if f.name == "highway"), None)
     figures.extend(bench_runs(highway.rate if highway else None, quick, timings))
     m = machine()
@@ -569,7 +607,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
 
 def format_table(result: dict[str, Any]) -> str:
     """The result as a fixed-width text table."""
-    lines = [f"{'figure':<13} {'wall rate':>9} {'CPU rate':>9} {'unit':<11} {'wall min..max':>13} "
+    lines = [f"{'figure':<15} {'wall rate':>9} {'CPU rate':>9} {'unit':<11} {'wall min..max':>13} "
              f"{'ratio (CPU)':>20} {'(wall)':>7} {'target':>8}  note"]
     for f in result["figures"].values():
         rate = "skipped" if f["rate"] is None else f"{f['rate']:.0f}"
@@ -581,7 +619,7 @@ def format_table(result: dict[str, Any]) -> str:
         if f["target"] is not None:
             verdict = "" if f["ratio"] is None else " ok" if f["ratio"] >= f["target"] else " NO"
             target = f">={f['target']:.0f}x{verdict}"
-        lines.append(f"{f['name']:<13} {rate:>9} {cpu:>9} {f['unit']:<11} {spread:>13} "
+        lines.append(f"{f['name']:<15} {rate:>9} {cpu:>9} {f['unit']:<11} {spread:>13} "
                      f"{ratio:>20} {ratio_wall:>7} {target:>8}  {f['note']}")
     m = result["machine"]
     lines.append(

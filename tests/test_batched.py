@@ -82,3 +82,22 @@ def test_process_split_env_plays_the_same_matches_as_one_process():
         assert split.get_attr("reward_mode") == ["safe"] * 5
     finally:
         split.close()
+
+
+def test_box_test_answers_as_in_box():
+    from advtest.scenario.layout import Box, Pose, VehicleParams
+    from advtest.sim.vehicle import Vehicle
+    from advtest.sim.world import BoxTest
+
+    world = Match(sample_layout(ADJACENT_EXIT, 0)).world
+    rng = np.random.default_rng(1)
+    answers = set()
+    for _ in range(3000):
+        box = Box(*rng.uniform(-5, 5, 2), *rng.uniform(0.5, 6, 2), rng.uniform(-4, 4))
+        car = Vehicle(VehicleParams(), Pose(*rng.uniform(-8, 8, 2), rng.uniform(-4, 4)))
+        test = BoxTest(box)
+        for rule in ("centre", "footprint"):
+            expected = world.in_box(car, box, rule)
+            assert test(car, rule) == expected
+            answers.add((rule, expected))
+    assert len(answers) == 4  # both answers under both rules were exercised

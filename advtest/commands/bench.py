@@ -1,4 +1,4 @@
-"""``advtest bench [--quick] [--pyperf PATH]``: the throughput benchmarks of a checkout's ``benchmarks/suite.py``.
+"""``advtest bench``: the throughput benchmarks of a checkout's ``benchmarks/suite.py``.
 
 The suite is not part of the package (it compares against highway-env, an optional extra, and
 times the package from outside): this command loads it from the checkout the package runs from,

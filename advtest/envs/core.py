@@ -34,7 +34,7 @@ import numpy as np
 from advtest.scenario.layout import Layout
 from advtest.scenario.sampling import block_area
 from advtest.sim.vehicle import wrap_angle
-from advtest.sim.world import PENETRATION_TOLERANCE_M, Category, World
+from advtest.sim.world import PENETRATION_TOLERANCE_M, BoxTest, Category, World
 from advtest.spaces import (
     ADVERSARY_FRAME,
     N_FRAMES,
@@ -176,11 +176,11 @@ class Match:
     def __init__(self, layout: Layout, block_variants: bool = False) -> None:
         self.layout = layout
         self.world = World(layout)
-        self._variant_boxes: list[tuple[str, Any, str]] = []
+        self._variant_boxes: list[tuple[str, BoxTest, str]] = []
         if block_variants and layout.adversaries:
             for area, rule in BLOCK_VARIANTS:
                 box = block_area(layout.target_slot, layout.lot.aisle_width_m, area)
-                self._variant_boxes.append((f"{area}/{rule}", box, rule))
+                self._variant_boxes.append((f"{area}/{rule}", BoxTest(box), rule))
         self.steps = 0
         self.max_steps = layout.episode.max_steps
         target = layout.target_pose
@@ -331,8 +331,8 @@ class Match:
         if self._variant_boxes:
             by_rule = self.tally.block_time_by_rule
             assert by_rule is not None
-            for name, box, rule in self._variant_boxes:
-                if any(self.world.in_box(a, box, rule) for a in self.world.adversaries):
+            for name, test, rule in self._variant_boxes:
+                if any(test(a, rule) for a in self.world.adversaries):
                     by_rule[name] += 1
 
         phi = self._potential()

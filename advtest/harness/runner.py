@@ -22,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -266,7 +266,7 @@ def play_cases(cases: Sequence[tuple[RunSpec, Any, int]],
         spec, scenario, index = cases[position[finished.key]]
         records[position[finished.key]] = record_from_match(match, index, seeds[finished.key],
                                                             spec, scenario.sha256 or "")
-    return [asdict(records[k]) for k in sorted(records)]
+    return [records[k].to_dict() for k in sorted(records)]
 
 
 def check_episode_steps(max_steps: int) -> None:

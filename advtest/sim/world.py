@@ -39,7 +39,6 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
-
 from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
@@ -465,19 +464,10 @@ class World:
         ``rule`` overrides it: ``centre`` inside the area, or any part of its ``footprint``
         overlapping it.
         """
-        rule = rule or self.layout.block_rule
-        if rule == "centre":  # Box.contains with the area's constants computed once
-            fast = getattr(self, "_block_centre", None)
-            if fast is None:
-                area = self.layout.block_area
-                fast = self._block_centre = (
-                    math.cos(area.heading_rad), math.sin(area.heading_rad), area.x_m, area.y_m,
-                    area.length_m / 2.0, area.width_m / 2.0)
-            c, s, bx, by, hl, hw = fast
-            x, y = vehicle.centre_xy()
-            dx, dy = x - bx, y - by
-            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
-        return self.in_box(vehicle, self.layout.block_area, rule)
+        test = getattr(self, "_block_test", None)
+        if test is None:
+            test = self._block_test = BoxTest(self.layout.block_area)
+        return test(vehicle, rule or self.layout.block_rule)
 
     def in_box(self, vehicle: Vehicle, b: Box, rule: str) -> bool:
         """Whether ``vehicle`` is in box ``b`` by ``rule`` (``centre`` or ``footprint``)."""
@@ -558,6 +548,40 @@ def victim_ranges_batch(worlds: Sequence[World]) -> list[np.ndarray]:
         for row, i in enumerate(members):
             out[i] = ranges[row]
     return out  # type: ignore[return-value]
+
+
+class BoxTest:
+    """``World.in_box`` for one fixed box, with the box's constants computed once.
+
+    The same arithmetic in the same order as ``Box.contains`` (rule ``centre``) and
+    ``_rects_overlap`` (rule ``footprint``), so the same answers; the hot loops call it for the
+    blocking area of every adversary on every step.
+    """
+
+    __slots__ = ("_centre", "_corners", "_axes")
+
+    def __init__(self, b: Box) -> None:
+        c, s = math.cos(b.heading_rad), math.sin(b.heading_rad)
+        self._centre = (c, s, b.x_m, b.y_m, b.length_m / 2.0, b.width_m / 2.0)
+        self._corners = _corners(b.x_m, b.y_m, b.heading_rad, b.length_m, b.width_m)
+        self._axes = ((c, s), (-s, c))
+
+    def __call__(self, vehicle: Vehicle, rule: str) -> bool:
+        """Whether ``vehicle`` is in the box by ``rule`` (``centre`` or ``footprint``)."""
+        x, y = vehicle.centre_xy()
+        if rule == "centre":
+            c, s, bx, by, hl, hw = self._centre
+            dx, dy = x - bx, y - by
+            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+        h, p = vehicle.state.heading_rad, vehicle.params
+        ca, cb = _corners(x, y, h, p.length_m, p.width_m), self._corners
+        c, s = math.cos(h), math.sin(h)
+        for ax, ay in ((c, s), (-s, c), *self._axes):
+            pa = [px * ax + py * ay for px, py in ca]
+            pb = [px * ax + py * ay for px, py in cb]
+            if max(pa) < min(pb) or max(pb) < min(pa):
+                return False
+        return True
 
 
 def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, float, bool]:
