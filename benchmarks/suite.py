@@ -238,8 +238,11 @@ class LockstepRunner(Runner):
     as the observations the victim policy acted on.
     """
 
-    def __init__(self, layouts: Sequence[Any], victim: Any, adversary: Any, batch: int) -> None:
+    def __init__(self, layouts: Sequence[Any], victim: Any, adversary: Any, batch: int,
+                 play: Any = None) -> None:
         self.layouts = layouts
+        #: ``play(jobs, victim, adversary, batch)``: ``play_lockstep`` unless given.
+        self.play = play or (lambda jobs, v, a, batch: play_lockstep(jobs, v, a, batch=batch))
         self.victim = _CountingPredictor(victim)
         self.adversary = adversary
         self.batch = batch
@@ -254,7 +257,7 @@ class LockstepRunner(Runner):
         before, start = self.victim.count, clock()
         self.victim.deadline = start + chunk_s
         try:
-            for _ in play_lockstep(jobs, self.victim, self.adversary, batch=self.batch):
+            for _ in self.play(jobs, self.victim, self.adversary, self.batch):
                 self.episodes += 1
         except _Deadline:
             pass

@@ -125,7 +125,8 @@ class BatchedAdversarialVecEnv(VecEnv):
             else:
                 info = {}
             infos.append(info)
-            obs[i] = self._obs(match)
+            obs[i] = match.adversary_stacks[0].view()
+        np.clip(obs, self._a_space.low, self._a_space.high, out=obs)  # all rows at once
         return obs, rewards, dones, infos
 
     def _co_actions(self) -> dict[int, list[np.ndarray]]:

@@ -113,6 +113,10 @@ class FrameStack:
         """The flattened stack (a copy)."""
         return self._buffer.reshape(-1).copy()
 
+    def view(self) -> np.ndarray:
+        """The flattened stack without a copy (changes with the next ``push``)."""
+        return self._buffer.reshape(-1)
+
 
 @dataclass
 class StepOutcome:
