@@ -91,8 +91,7 @@ def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
 class _Car:
     """A vehicle's rigid body, its control body and the joints between them."""
 
-    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c",
-                 "_cmd")
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c")
 
     def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
                  index: int | None) -> None:
@@ -121,11 +120,9 @@ class _Car:
         gear.max_force = TYRE_MU * CAR_MASS_KG * GRAVITY_M_S2 * p.length_m / 2.0
         space.add(self.body, self.shape, self.control, pivot, gear)
         # The hot loop reads and writes the bodies through chipmunk's C functions (what pymunk's
-        # properties call, without building a Vec2d or going through the attribute hooks), and
-        # keeps the control body's velocity as last set (a kinematic body's velocity is only
-        # ever what it was given): the same numbers, several times cheaper per access.
+        # properties call, without building a Vec2d or going through the attribute hooks): the
+        # same numbers, several times cheaper per access.
         self._b, self._c = self.body._body, self.control._body
-        self._cmd = (0.0, 0.0, 0.0)
 
     def drive(self, fraction: float, span_s: float) -> None:
         """Command the bicycle's motion at ``fraction`` of the period for the next ``span_s``.
@@ -151,14 +148,13 @@ class _Car:
             _cp.cpBodySetAngularVelocity(self._b, omega)
         _cp.cpBodySetVelocity(self._c, velocity)
         _cp.cpBodySetAngularVelocity(self._c, omega)
-        self._cmd = (velocity[0], velocity[1], omega)
 
     def undisturbed(self) -> bool:
         """Whether the body moves exactly as last commanded (no contact acted on it)."""
-        bv = _cp.cpBodyGetVelocity(self._b)
-        cx, cy, cw = self._cmd
-        return (abs(bv.x - cx) < 1e-6 and abs(bv.y - cy) < 1e-6
-                and abs(_cp.cpBodyGetAngularVelocity(self._b) - cw) < 1e-6)
+        bv, cv = _cp.cpBodyGetVelocity(self._b), _cp.cpBodyGetVelocity(self._c)
+        return (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
+                and abs(_cp.cpBodyGetAngularVelocity(self._b)
+                        - _cp.cpBodyGetAngularVelocity(self._c)) < 1e-6)
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
