@@ -27,8 +27,6 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -47,28 +45,6 @@ def export_ref(ref: str, folder: Path) -> None:
                                                                r"getattr\(advtest\.", line)
                  else line for line in text.splitlines(keepends=True)]
         path.write_text("".join(lines), encoding="utf-8")
-
-
-class EnvSteps:
-    """Steps a VecEnv with pre-drawn random actions for about ``chunk_s``."""
-
-    def __init__(self, env: Any) -> None:
-        self.env = env
-        self.actions = np.random.default_rng(0).uniform(
-            -1, 1, (256, env.num_envs, 4)).astype(np.float32)
-        self.k = 0
-        env.reset()
-
-    def run(self, chunk_s: float) -> tuple[int, float]:
-        import time
-
-        start = time.perf_counter()
-        steps = 0
-        while time.perf_counter() - start < chunk_s:
-            self.env.step(self.actions[self.k % 256])
-            self.k += 1
-            steps += self.env.num_envs
-        return steps, time.perf_counter() - start
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -102,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
                                       spaces.action_space()).predictor
         adversary = policies.load_policy("zero-sum", spaces.adversary_observation_space(),
                                          spaces.action_space()).predictor
-        runners[f"train_env/{tag}"] = EnvSteps(batched.BatchedAdversarialVecEnv(
+        runners[f"train_env/{tag}"] = suite.VecEnvRunner(batched.BatchedAdversarialVecEnv(
             32, victim, "adjacent_exit", seed=0))
         factory, _ = scenarios.layout_factory("adjacent_exit")
 

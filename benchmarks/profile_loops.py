@@ -2,13 +2,16 @@
 
 Run ``python benchmarks/profile_loops.py [--seconds S] [--only NAME] [--html DIR]``.
 
-Two profiles, printed as call trees (``--html DIR`` also writes pyinstrument's HTML pages):
+The profiles, printed as call trees (``--html DIR`` also writes pyinstrument's HTML pages):
 
 - ``parking``: ``gym.make("advtest/Parking-v0")`` stepped with random actions (resets included);
 - ``adversarial``: ``gym.make("advtest/AdversarialParking-v0")``, random adversary actions, the
   stand-in (or shipped) PPO victim inside;
 - ``lockstep``: ``play_lockstep`` at batch 16 with random-init PPO stand-ins for the victim and
-  the adversary (or the shipped policies when present), on pre-sampled ``adjacent_exit`` layouts.
+  the adversary (or the shipped policies when present), on pre-sampled ``adjacent_exit`` layouts;
+- ``batched``: the batched adversary training env (``BatchedAdversarialVecEnv``, 32 matches,
+  the victim as above, ``adjacent_exit``) stepped with random actions, as ``advtest attack``
+  steps it.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="profiled seconds per loop")
     parser.add_argument("--interval", type=float, default=0.0002, help="sampling interval [s]")
-    parser.add_argument("--only", choices=["parking", "adversarial", "lockstep"],
+    parser.add_argument("--only", choices=["parking", "adversarial", "lockstep", "batched"],
                         help="one profile only")
     parser.add_argument("--html", type=Path, help="also write HTML profiles into this folder")
     args = parser.parse_args(argv)
@@ -79,6 +82,13 @@ def main(argv: list[str] | None = None) -> int:
         layouts = [factory(seed) for seed in range(32)]
         runner = bench.LockstepRunner(layouts, victim, adversary, batch=16)
         profile("lockstep", runner, args.seconds, args.interval, args.html)
+    if args.only in (None, "batched"):
+        from advtest.envs.batched import BatchedAdversarialVecEnv
+
+        victim, _ = bench.policy_or_stand_in(["victim"], victim_observation_space(),
+                                             action_space())
+        env = BatchedAdversarialVecEnv(32, victim, bench.ADVERSARY_SCENARIO, seed=0)
+        profile("batched", bench.VecEnvRunner(env), args.seconds, args.interval, args.html)
     return 0
 
 

@@ -209,6 +209,28 @@ class EnvRunner(Runner):
                 return steps, clock() - start
 
 
+class VecEnvRunner(Runner):
+    """Steps a VecEnv with pre-drawn uniform random actions; env steps = matches x steps."""
+
+    def __init__(self, env: Any, seed: int = 0, block: int = 256) -> None:
+        self.env = env
+        self._actions = np.random.default_rng(seed).uniform(
+            -1, 1, (block, env.num_envs, 4)).astype(np.float32)
+        self._k = 0
+        env.reset()
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Step for about ``chunk_s`` seconds."""
+        clock = time.perf_counter
+        start, steps = clock(), 0
+        while True:
+            self.env.step(self._actions[self._k % len(self._actions)])
+            self._k += 1
+            steps += self.env.num_envs
+            if clock() - start >= chunk_s:
+                return steps, clock() - start
+
+
 class _Deadline(Exception):
     """Raised inside the policy call to end a timed chunk of ``play_lockstep``."""
 
