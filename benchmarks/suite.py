@@ -10,14 +10,21 @@ Figures (all single-process unless said, ``torch.set_num_threads(1)``):
   victim and a PPO adversary, batch 16 and batch 1, simulated steps per wall second; the ratio of
   batch 16 to batch 1;
 - ``ppo_train``: SB3 PPO (the victim config's hyper-parameters) on ``Parking-v0`` with 4
-  ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``.
+  ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``;
+- ``attack_train`` / ``attack_train_2p``: PPO adversary training as ``advtest attack`` runs it
+  (the batched env, the shipped zero-sum config), in one process and split over two, one
+  rollout and update each per round, interleaved; env steps per wall second of ``learn``;
+- ``run_2w`` / ``run_1w`` / ``run_small``: the whole ``advtest run adjacent_exit`` path (victim
+  against the zero-sum adversary), 1000 episodes on 2 and 1 workers, 250 on 2.
 
 Timings on a shared machine are noisy, so the candidates of a ratio are measured inside one run
 and interleaved: every round runs each candidate for a short chunk (order reversed on alternate
-rounds), a rate is taken per chunk, and the reported rate and ratio are medians over rounds.
+rounds). Every chunk is a pyperf ``Run`` (seconds per step, ``loops`` = its steps), a candidate's
+rounds a pyperf ``Benchmark``; rates are pyperf's medians, and a ratio is the median over rounds
+of the per-round ratio (the two candidates of a round ran under the same load).
 
-Run ``python benchmarks/run.py [--quick] [--json out.json]`` or ``advtest bench [--quick]`` from a
-checkout; see ``benchmarks/README.md``.
+Run ``python benchmarks/run.py [--quick] [--json out.json] [--pyperf timings.json]`` or
+``advtest bench [--quick] [--pyperf timings.json]`` from a checkout; see ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import pyperf
 import torch
 import yaml
 from stable_baselines3 import PPO
@@ -50,7 +58,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
-from advtest.envs.batched import BatchedAdversarialVecEnv
+from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
 from advtest.envs.parking import ParkingEnv
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.lockstep import play_lockstep
@@ -93,11 +101,75 @@ class Runner:
 
 
 @dataclass
-class Rates:
-    """Per-round rates of one runner: by wall clock and by this process's CPU time."""
+class Timed:
+    """pyperf benchmarks of one candidate: seconds per step by wall clock and by CPU time.
 
-    wall: list[float]
-    cpu: list[float]
+    Each holds one pyperf ``Run`` per interleaved round, in round order (``loops`` = the
+    chunk's steps, so a raw value is the chunk's duration); the warm-up chunk is round 0's
+    warm-up.
+    """
+
+    wall: pyperf.Benchmark
+    cpu: pyperf.Benchmark
+
+    def rates(self, clock: str = "wall") -> list[float]:
+        """Steps per second of every round (``clock``: ``wall`` or ``cpu``)."""
+        return [1.0 / v for v in getattr(self, clock).get_values()]
+
+    def rate(self, clock: str = "wall") -> float:
+        """pyperf's median of the seconds per step, as steps per second."""
+        return 1.0 / getattr(self, clock).median()
+
+
+def _run(name: str, clock: str, steps: int, seconds: float, round_: int | None = None,
+         warmup: tuple[int, float] | None = None) -> pyperf.Run:
+    """A pyperf run of one timed chunk: its seconds per step, ``loops`` = its steps."""
+    metadata: dict[str, Any] = {"name": name, "unit": "second", "loops": max(steps, 1),
+                                "clock": "time.perf_counter" if clock == "wall" else
+                                "time.process_time"}
+    if round_ is not None:
+        metadata["round"] = round_
+    warmups = None if warmup is None else [(max(warmup[0], 1), warmup[1] / max(warmup[0], 1))]
+    return pyperf.Run([seconds / max(steps, 1)], warmups=warmups, metadata=metadata,
+                      collect_metadata=False)
+
+
+def single(name: str, steps: int, seconds: float) -> pyperf.Benchmark:
+    """A pyperf benchmark of one timed span (figures measured once, not interleaved)."""
+    return pyperf.Benchmark([_run(name, "wall", steps, seconds)])
+
+
+def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
+               warmup_s: float = 0.2) -> dict[str, Timed]:
+    """pyperf benchmarks of each runner, run in alternating order after a warm-up.
+
+    pyperf's own ``Runner`` times one benchmark at a time (calibration, then worker processes
+    one after the other), so it cannot put two candidates side by side under the same load;
+    the rounds are driven here and every chunk becomes a pyperf ``Run``. Each chunk is timed
+    by the wall clock and by ``time.process_time``: with other processes competing for the
+    CPUs, the CPU-time rate is what this code costs and the wall rate is what this machine
+    delivered at that moment.
+    """
+    warm = {}
+    for name, runner in runners.items():
+        cpu0 = time.process_time()
+        steps, elapsed = runner.run(warmup_s)
+        warm[name] = (steps, elapsed, max(time.process_time() - cpu0, 1e-9))
+    runs: dict[str, dict[str, list[pyperf.Run]]] = {n: {"wall": [], "cpu": []} for n in runners}
+    names = list(runners)
+    for r in range(rounds):
+        for name in names if r % 2 == 0 else reversed(names):
+            cpu0 = time.process_time()
+            steps, elapsed = runners[name].run(chunk_s)
+            cpu = max(time.process_time() - cpu0, 1e-9)
+            first = r == 0
+            w_steps, w_wall, w_cpu = warm[name]
+            runs[name]["wall"].append(_run(name, "wall", steps, elapsed, r,
+                                           (w_steps, w_wall) if first else None))
+            runs[name]["cpu"].append(_run(f"{name}.cpu", "cpu", steps, cpu, r,
+                                          (w_steps, w_cpu) if first else None))
+    return {name: Timed(pyperf.Benchmark(runs[name]["wall"]), pyperf.Benchmark(runs[name]["cpu"]))
+            for name in runners}
 
 
 class EnvRunner(Runner):
@@ -137,6 +209,28 @@ class EnvRunner(Runner):
                 return steps, clock() - start
 
 
+class VecEnvRunner(Runner):
+    """Steps a VecEnv with pre-drawn uniform random actions; env steps = matches x steps."""
+
+    def __init__(self, env: Any, seed: int = 0, block: int = 256) -> None:
+        self.env = env
+        self._actions = np.random.default_rng(seed).uniform(
+            -1, 1, (block, env.num_envs, 4)).astype(np.float32)
+        self._k = 0
+        env.reset()
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Step for about ``chunk_s`` seconds."""
+        clock = time.perf_counter
+        start, steps = clock(), 0
+        while True:
+            self.env.step(self._actions[self._k % len(self._actions)])
+            self._k += 1
+            steps += self.env.num_envs
+            if clock() - start >= chunk_s:
+                return steps, clock() - start
+
+
 class _Deadline(Exception):
     """Raised inside the policy call to end a timed chunk of ``play_lockstep``."""
 
@@ -166,8 +260,11 @@ class LockstepRunner(Runner):
     as the observations the victim policy acted on.
     """
 
-    def __init__(self, layouts: Sequence[Any], victim: Any, adversary: Any, batch: int) -> None:
+    def __init__(self, layouts: Sequence[Any], victim: Any, adversary: Any, batch: int,
+                 play: Any = None) -> None:
         self.layouts = layouts
+        #: ``play(jobs, victim, adversary, batch)``: ``play_lockstep`` unless given.
+        self.play = play or (lambda jobs, v, a, batch: play_lockstep(jobs, v, a, batch=batch))
         self.victim = _CountingPredictor(victim)
         self.adversary = adversary
         self.batch = batch
@@ -182,7 +279,7 @@ class LockstepRunner(Runner):
         before, start = self.victim.count, clock()
         self.victim.deadline = start + chunk_s
         try:
-            for _ in play_lockstep(jobs, self.victim, self.adversary, batch=self.batch):
+            for _ in self.play(jobs, self.victim, self.adversary, self.batch):
                 self.episodes += 1
         except _Deadline:
             pass
@@ -192,41 +289,21 @@ class LockstepRunner(Runner):
         return self.victim.count - before, elapsed
 
 
-def interleave(runners: dict[str, Runner], rounds: int, chunk_s: float,
-               warmup_s: float = 0.2) -> dict[str, Rates]:
-    """Per-round rates (steps/s) of each runner, run in alternating order after a warm-up.
-
-    Each chunk is timed by the wall clock and by ``time.process_time``: with other processes
-    competing for the CPUs, the CPU-time rate is what this code costs and the wall rate is what
-    this machine delivered at that moment.
-    """
-    for runner in runners.values():
-        runner.run(warmup_s)
-    rates = {name: Rates([], []) for name in runners}
-    names = list(runners)
-    for r in range(rounds):
-        for name in names if r % 2 == 0 else reversed(names):
-            cpu0 = time.process_time()
-            steps, elapsed = runners[name].run(chunk_s)
-            cpu = max(time.process_time() - cpu0, 1e-9)
-            rates[name].wall.append(steps / elapsed)
-            rates[name].cpu.append(steps / cpu)
-    return rates
-
-
 def _median_ratio(num: list[float], den: list[float]) -> float:
+    """The median over rounds of the per-round ratio ``num / den`` (the side-by-side method)."""
     return statistics.median(a / b for a, b in zip(num, den, strict=True))
 
 
-def _figure(name: str, rates: Rates, unit: str = "steps/s", ratio_to: Rates | None = None,
+def _figure(name: str, timed: Timed, unit: str = "steps/s", ratio_to: Timed | None = None,
             ratio_name: str | None = None, **kw: Any) -> Figure:
     extra: dict[str, Any] = {}
     if ratio_to is not None:
-        extra = {"ratio": _median_ratio(rates.cpu, ratio_to.cpu),
-                 "ratio_wall": _median_ratio(rates.wall, ratio_to.wall), "ratio_to": ratio_name}
-    return Figure(name, statistics.median(rates.wall), unit,
-                  cpu_rate=statistics.median(rates.cpu),
-                  spread=(min(rates.wall), max(rates.wall)), **extra, **kw)
+        extra = {"ratio": _median_ratio(timed.rates("cpu"), ratio_to.rates("cpu")),
+                 "ratio_wall": _median_ratio(timed.rates(), ratio_to.rates()),
+                 "ratio_to": ratio_name}
+    wall = timed.rates()
+    return Figure(name, timed.rate(), unit, cpu_rate=timed.rate("cpu"),
+                  spread=(min(wall), max(wall)), **extra, **kw)
 
 
 # -- policies ----------------------------------------------------------------------------------
@@ -271,8 +348,8 @@ def _version(dist: str) -> str:
         return "?"
 
 
-def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
-    """Figures (a), (b), (c): the three envs interleaved in one loop."""
+def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list[Figure]:
+    """Figures (a), (b), (c): the three envs interleaved in one loop (benchmarks into ``out``)."""
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space())
     runners: dict[str, Runner] = {
@@ -284,6 +361,7 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
     if highway is not None:
         runners["highway"] = EnvRunner(highway)
     rates = interleave(runners, rounds, chunk_s)
+    out.extend(b for t in rates.values() for b in (t.wall, t.cpu))
     figures = []
     if highway is None:
         figures.append(Figure("highway", None, "steps/s", note=highway_note))
@@ -301,8 +379,9 @@ def bench_envs(rounds: int, chunk_s: float) -> list[Figure]:
     return figures
 
 
-def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Figure]:
-    """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved."""
+def bench_lockstep(rounds: int, chunk_s: float, out: list[pyperf.Benchmark],
+                   n_layouts: int = 32) -> list[Figure]:
+    """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved (into ``out``)."""
     victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
                                               action_space(), seed=0)
     adversary, adversary_label = policy_or_stand_in(
@@ -314,6 +393,7 @@ def bench_lockstep(rounds: int, chunk_s: float, n_layouts: int = 32) -> list[Fig
         "lockstep_b1": LockstepRunner(layouts, victim, adversary, batch=1),
     }
     rates = interleave(runners, rounds, chunk_s)
+    out.extend(b for t in rates.values() for b in (t.wall, t.cpu))
     note = (f"scenario {ADVERSARY_SCENARIO}, victim: {victim_label}, "
             f"adversary: {adversary_label}")
     return [
@@ -335,7 +415,7 @@ def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
     return ppo, list(cfg.get("net_arch", [256, 256]))
 
 
-def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
+def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) -> Figure:
     """Figure (e): SB3 PPO learning on Parking-v0 with ``n_envs`` SubprocVecEnv workers."""
     ppo, arch = _victim_ppo_config()
     log_std = ppo.pop("log_std_init")
@@ -371,6 +451,7 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
         elapsed = time.perf_counter() - start
     finally:
         vec.close()
+    out.append(single("ppo_train", total, elapsed))
     return Figure("ppo_train", total / elapsed, "env steps/s",
                   note=f"{total} steps, {n_envs} SubprocVecEnv, net {arch}, n_steps "
                        f"{ppo['n_steps']}, {ppo['n_epochs']} epochs; rollouts alone "
@@ -378,11 +459,26 @@ def bench_ppo(total_steps: int, n_envs: int = 4) -> Figure:
                        f"{100 * (1 - timer.rollout_s / elapsed):.0f}% of the time")
 
 
-def bench_attack(total_steps: int) -> Figure:
-    """PPO adversary training as ``advtest attack`` runs it.
+class LearnRunner(Runner):
+    """PPO learning: one rollout and its update per call (``chunk_s`` is not used)."""
 
-    The batched env (one process, 32 matches, one victim forward pass per step) with the
-    shipped zero-sum config's settings.
+    def __init__(self, model: Any, per_rollout: int) -> None:
+        self.model, self.per_rollout = model, per_rollout
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """One rollout of ``per_rollout`` env steps and the PPO update after it."""
+        start = time.perf_counter()
+        self.model.learn(total_timesteps=self.per_rollout, reset_num_timesteps=False)
+        return self.per_rollout, time.perf_counter() - start
+
+
+def bench_attack(rounds: int, out: list[pyperf.Benchmark], processes: int = 2) -> list[Figure]:
+    """PPO adversary training as ``advtest attack`` runs it, in one process and split.
+
+    The batched env (32 matches, one victim forward pass per step) with the shipped zero-sum
+    config's settings, in one process (``attack_train``) and split over ``processes`` worker
+    processes (``attack_train_<P>p``, ``env_processes: P``: the same matches); the two learn
+    one rollout each per round, interleaved, and the ratio is per round of wall rates.
     """
     torch.set_num_threads(1)
     cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
@@ -393,20 +489,39 @@ def bench_attack(total_steps: int) -> Figure:
     except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
 
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
-    vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
     arch = list(cfg["net_arch"])
-    model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
-                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                               "log_std_init": p["log_std_init"]}, **ppo_hyperparameters(p))
     per_rollout = p["n_steps"] * cfg["n_envs"]
-    total = max(1, round(total_steps / per_rollout)) * per_rollout
-    start = time.perf_counter()
-    model.learn(total_timesteps=total)
-    elapsed = time.perf_counter() - start
-    return Figure("attack_train", total / elapsed, "env steps/s",
-                  note=f"{total} steps, batched env of {cfg['n_envs']} matches, net {arch}, "
-                       f"n_steps {p['n_steps']}, {p['n_epochs']} epochs, gSDE; goal >= 10,000; "
-                       f"{note}")
+    split_name = f"attack_train_{processes}p"
+    envs = {"attack_train": BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO,
+                                                     seed=0),
+            split_name: ProcessBatchedVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
+                                             processes=processes)}
+    runners: dict[str, Runner] = {
+        name: LearnRunner(PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
+                              policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
+                                             "log_std_init": p["log_std_init"]},
+                              **ppo_hyperparameters(p)), per_rollout)
+        for name, vec in envs.items()}
+    try:
+        timed = interleave(runners, rounds, 0.0)
+    finally:
+        for vec in envs.values():
+            vec.close()
+    out.extend(timed[n].wall for n in runners)
+    out.append(timed["attack_train"].cpu)
+    setting = (f"batched env of {cfg['n_envs']} matches, net {arch}, n_steps {p['n_steps']}, "
+               f"{p['n_epochs']} epochs, gSDE; {rounds} rounds of {per_rollout} steps")
+    split_rates = timed[split_name].rates()
+    ratio = _median_ratio(split_rates, timed["attack_train"].rates())
+    return [
+        _figure("attack_train", timed["attack_train"], "env steps/s",
+                note=f"one process, {setting}; goal >= 10,000; {note}"),
+        Figure(split_name, timed[split_name].rate(), "env steps/s", ratio=ratio,
+               ratio_wall=ratio, ratio_to="attack_train",
+               spread=(min(split_rates), max(split_rates)),
+               note=f"the same split over {processes} processes (wall rates; the ratio is of "
+                    "wall rates per round); goal >= 10,000"),
+    ]
 
 
 def machine() -> dict[str, Any]:
@@ -439,7 +554,8 @@ def _timed_run(adversary: str, episodes: int, workers: int, seed: int = 0) -> tu
     return wall, sum(r.steps for r in outcome.records)
 
 
-def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
+def bench_runs(highway_rate: float | None, quick: bool,
+               out: list[pyperf.Benchmark]) -> list[Figure]:
     """Closed-loop ``advtest run`` (victim vs zero-sum adversary): throughput and scaling.
 
     Wall-clock figures (several processes): the ratio to highway-env is against its wall rate
@@ -457,17 +573,20 @@ def bench_runs(highway_rate: float | None, quick: bool) -> list[Figure]:
     small, large = (32, 128) if quick else (250, 1000)
     figures = []
     wall2, steps2 = _timed_run(adversary, large, 2)
+    out.append(single("run_2w", steps2, wall2))
     rate2 = steps2 / wall2
     ratio = rate2 / highway_rate if highway_rate else None
     figures.append(Figure("run_2w", rate2, "sim steps/s", ratio=ratio, ratio_wall=ratio,
-                          ratio_to="highway" if ratio else None, target=20.0,
+                          ratio_to="highway" if ratio else None, target=200.0,
                           note=f"advtest run {ADVERSARY_SCENARIO}, {large} episodes, 2 workers, "
                                f"{label}; wall {wall2:.1f} s"))
     wall1, steps1 = _timed_run(adversary, large, 1)
+    out.append(single("run_1w", steps1, wall1))
     figures.append(Figure("run_1w", steps1 / wall1, "sim steps/s", ratio=wall1 / wall2,
                           ratio_to="(1w/2w wall time)",
                           note=f"same run, 1 worker; wall {wall1:.1f} s"))
     walls, stepss = _timed_run(adversary, small, 2)
+    out.append(single("run_small", stepss, walls))
     figures.append(Figure("run_small", stepss / walls, "sim steps/s",
                           ratio=(wall2 / walls) / (large / small),
                           ratio_to=f"(wall per episode {large} vs {small})",
@@ -481,29 +600,39 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     """Run every figure; ``quick`` shortens each (for CI smoke runs: noisier).
 
     Returns:
-        ``{"quick", "machine", "wall_s", "figures": {name: Figure as dict}}``.
+        ``{"quick", "machine", "rounds", "chunk_s", "wall_s", "figures": {name: Figure as
+        dict}, "pyperf": pyperf.BenchmarkSuite}``: the suite holds every timing in seconds per
+        step (one run per interleaved round; ``name.cpu`` by CPU time), for ``python -m pyperf
+        compare_to`` between two invocations.
     """
     torch.set_num_threads(1)
     rounds, chunk_s = (3, 0.3) if quick else (6, 0.6)
     start = time.perf_counter()
-    figures = [*bench_envs(rounds, chunk_s), *bench_lockstep(rounds, chunk_s)]
-    figures.append(bench_ppo(4096 if quick else 8192))
-    figures.append(bench_attack(8192 if quick else 32768))
+    timings: list[pyperf.Benchmark] = []
+    figures = [*bench_envs(rounds, chunk_s, timings), *bench_lockstep(rounds, chunk_s, timings)]
+    figures.append(bench_ppo(4096 if quick else 8192, timings))
+    figures.extend(bench_attack(2 if quick else 4, timings))
     highway = next((f for f in figures if f.name == "highway"), None)
-    figures.extend(bench_runs(highway.rate if highway else None, quick))
+    figures.extend(bench_runs(highway.rate if highway else None, quick, timings))
+    m = machine()
+    for bench in timings:  # what pyperf's own metadata collection would say, the cheap part
+        bench.update_metadata({"cpu_count": m["cpu_count"], "python_version": m["python"],
+                               "platform": m["platform"],
+                               "load_avg_1min": float(m["load_avg_1_5_15"][0])})
     return {
         "quick": quick,
-        "machine": machine(),
+        "machine": m,
         "rounds": rounds,
         "chunk_s": chunk_s,
         "wall_s": round(time.perf_counter() - start, 1),
         "figures": {f.name: asdict(f) for f in figures},
+        "pyperf": pyperf.BenchmarkSuite(timings),
     }
 
 
 def format_table(result: dict[str, Any]) -> str:
     """The result as a fixed-width text table."""
-    lines = [f"{'figure':<13} {'wall rate':>9} {'CPU rate':>9} {'unit':<11} {'wall min..max':>13} "
+    lines = [f"{'figure':<15} {'wall rate':>9} {'CPU rate':>9} {'unit':<11} {'wall min..max':>13} "
              f"{'ratio (CPU)':>20} {'(wall)':>7} {'target':>8}  note"]
     for f in result["figures"].values():
         rate = "skipped" if f["rate"] is None else f"{f['rate']:.0f}"
@@ -515,7 +644,7 @@ def format_table(result: dict[str, Any]) -> str:
         if f["target"] is not None:
             verdict = "" if f["ratio"] is None else " ok" if f["ratio"] >= f["target"] else " NO"
             target = f">={f['target']:.0f}x{verdict}"
-        lines.append(f"{f['name']:<13} {rate:>9} {cpu:>9} {f['unit']:<11} {spread:>13} "
+        lines.append(f"{f['name']:<15} {rate:>9} {cpu:>9} {f['unit']:<11} {spread:>13} "
                      f"{ratio:>20} {ratio_wall:>7} {target:>8}  {f['note']}")
     m = result["machine"]
     lines.append(
@@ -533,12 +662,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     """CLI: print the table; ``--json PATH`` also writes the raw result."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter, noisier run")
-    parser.add_argument("--json", type=Path, help="write the result as JSON here")
+    parser.add_argument("--json", type=Path, help="write the figures as JSON here")
+    parser.add_argument("--pyperf", type=Path, metavar="PATH",
+                        help="write the timings as a pyperf JSON file (python -m pyperf "
+                             "compare_to A.json B.json compares two runs)")
     args = parser.parse_args(argv)
     result = run_benchmarks(quick=args.quick)
     print(format_table(result))
+    suite = result.pop("pyperf")
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    if args.pyperf:
+        suite.dump(str(args.pyperf), replace=True)
     return 0
 
 

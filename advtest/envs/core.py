@@ -34,7 +34,7 @@ import numpy as np
 from advtest.scenario.layout import Layout
 from advtest.scenario.sampling import block_area
 from advtest.sim.vehicle import wrap_angle
-from advtest.sim.world import PENETRATION_TOLERANCE_M, Category, World
+from advtest.sim.world import PENETRATION_TOLERANCE_M, BoxTest, Category, World
 from advtest.spaces import (
     ADVERSARY_FRAME,
     N_FRAMES,
@@ -113,6 +113,10 @@ class FrameStack:
         """The flattened stack (a copy)."""
         return self._buffer.reshape(-1).copy()
 
+    def view(self) -> np.ndarray:
+        """The flattened stack without a copy (changes with the next ``push``)."""
+        return self._buffer.reshape(-1)
+
 
 @dataclass
 class StepOutcome:
@@ -176,11 +180,11 @@ class Match:
     def __init__(self, layout: Layout, block_variants: bool = False) -> None:
         self.layout = layout
         self.world = World(layout)
-        self._variant_boxes: list[tuple[str, Any, str]] = []
+        self._variant_boxes: list[tuple[str, BoxTest, str]] = []
         if block_variants and layout.adversaries:
             for area, rule in BLOCK_VARIANTS:
                 box = block_area(layout.target_slot, layout.lot.aisle_width_m, area)
-                self._variant_boxes.append((f"{area}/{rule}", box, rule))
+                self._variant_boxes.append((f"{area}/{rule}", BoxTest(box), rule))
         self.steps = 0
         self.max_steps = layout.episode.max_steps
         target = layout.target_pose
@@ -234,7 +238,7 @@ class Match:
         )
 
     # -- observations ----------------------------------------------------------------------
-    def _victim_frame(self) -> np.ndarray:
+    def _victim_frame(self, ranges: np.ndarray | None = None) -> np.ndarray:
         v = self.world.victim
         s, p = v.state, v.params
         x, y = v.centre_xy()
@@ -249,7 +253,7 @@ class Match:
         frame[5] = s.steer_rad / p.max_steer_rad
         frame[6] = 1.0 if s.reverse else 0.0
         frame[7] = self._alignment_sign
-        frame[8:] = self.world.victim_ranges() / RANGE_MAX_M
+        frame[8:] = (self.world.victim_ranges() if ranges is None else ranges) / RANGE_MAX_M
         return frame
 
     def _adversary_frame(self, index: int) -> np.ndarray:
@@ -286,8 +290,15 @@ class Match:
         self,
         victim_action: Sequence[float] | np.ndarray | None,
         adversary_actions: Sequence[Sequence[float] | np.ndarray | None] = (),
+        *,
+        defer_victim_frame: bool = False,
     ) -> StepOutcome:
-        """Advance one control step and update observations, reward and tallies."""
+        """Advance one control step and update observations, reward and tallies.
+
+        ``defer_victim_frame``: leave the victim's new frame to ``push_victim_frame`` (a
+        batched caller computes the range readings of many matches at once,
+        ``advtest.sim.world.victim_ranges_batch``); it must be called before the next step.
+        """
         if self.done:
             raise RuntimeError("step() called on a finished match; build a new one")
         gears_before = self.world.victim.state.reverse_changes
@@ -324,8 +335,8 @@ class Match:
         if self._variant_boxes:
             by_rule = self.tally.block_time_by_rule
             assert by_rule is not None
-            for name, box, rule in self._variant_boxes:
-                if any(self.world.in_box(a, box, rule) for a in self.world.adversaries):
+            for name, test, rule in self._variant_boxes:
+                if any(test(a, rule) for a in self.world.adversaries):
                     by_rule[name] += 1
 
         phi = self._potential()
@@ -343,7 +354,8 @@ class Match:
         elif self.steps >= self.max_steps:
             truncated, termination = True, "timeout"
 
-        self.victim_stack.push(self._victim_frame())
+        if not defer_victim_frame:
+            self.victim_stack.push(self._victim_frame())
         for i, stack in enumerate(self.adversary_stacks):
             stack.push(self._adversary_frame(i))
         self._record_poses()
@@ -359,6 +371,13 @@ class Match:
             truncated=truncated,
             termination=termination,
         )
+
+    def push_victim_frame(self, ranges: np.ndarray) -> None:
+        """Push the victim frame a ``step(..., defer_victim_frame=True)`` left out.
+
+        ``ranges``: this world's ``victim_ranges()`` now (as ``victim_ranges_batch`` gives).
+        """
+        self.victim_stack.push(self._victim_frame(ranges))
 
     def _note_contacts(self) -> None:
         t_s = round(self.steps * self.layout.episode.dt_s, 3)

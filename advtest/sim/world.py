@@ -37,6 +37,7 @@ from enum import IntEnum
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
 
 from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
@@ -90,7 +91,7 @@ def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
 class _Car:
     """A vehicle's rigid body, its control body and the joints between them."""
 
-    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius")
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c")
 
     def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
                  index: int | None) -> None:
@@ -118,6 +119,10 @@ class _Car:
         gear.max_bias = 0.0
         gear.max_force = TYRE_MU * CAR_MASS_KG * GRAVITY_M_S2 * p.length_m / 2.0
         space.add(self.body, self.shape, self.control, pivot, gear)
+        # The hot loop reads and writes the bodies through chipmunk's C functions (what pymunk's
+        # properties call, without building a Vec2d or going through the attribute hooks): the
+        # same numbers, several times cheaper per access.
+        self._b, self._c = self.body._body, self.control._body
 
     def drive(self, fraction: float, span_s: float) -> None:
         """Command the bicycle's motion at ``fraction`` of the period for the next ``span_s``.
@@ -130,36 +135,37 @@ class _Car:
         v = self.vehicle
         speed = v.v_start_m_s + (v.v_end_m_s - v.v_start_m_s) * fraction
         omega = v.yaw_rate(speed)
-        heading = self.body.angle + 0.5 * omega * span_s
+        heading = _cp.cpBodyGetAngle(self._b) + 0.5 * omega * span_s
         c, s = math.cos(heading), math.sin(heading)
-        d = v.params.rear_axle_to_centre_m
+        d = v._d
         velocity = (speed * c - omega * d * s, speed * s + omega * d * c)
-        body, control = self.body, self.control
         # pymunk moves a body with the velocity of the previous step's solve before it solves
         # the joints again. An undisturbed car (moving exactly as last commanded: no contact
         # acted on it) takes the new command at once, so that free driving is the bicycle
         # model's path; a disturbed one is pulled towards it by the force-bounded joints.
         if self.undisturbed():
-            body.velocity = velocity
-            body.angular_velocity = omega
-        control.velocity = velocity
-        control.angular_velocity = omega
+            _cp.cpBodySetVelocity(self._b, velocity)
+            _cp.cpBodySetAngularVelocity(self._b, omega)
+        _cp.cpBodySetVelocity(self._c, velocity)
+        _cp.cpBodySetAngularVelocity(self._c, omega)
 
     def undisturbed(self) -> bool:
         """Whether the body moves exactly as last commanded (no contact acted on it)."""
-        bv, cv = self.body.velocity, self.control.velocity
+        bv, cv = _cp.cpBodyGetVelocity(self._b), _cp.cpBodyGetVelocity(self._c)
         return (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
-                and abs(self.body.angular_velocity - self.control.angular_velocity) < 1e-6)
+                and abs(_cp.cpBodyGetAngularVelocity(self._b)
+                        - _cp.cpBodyGetAngularVelocity(self._c)) < 1e-6)
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
-        body, state = self.body, self.vehicle.state
-        x, y = body.position
-        self.vehicle.set_centre(x, y, body.angle)
-        c, s = math.cos(body.angle), math.sin(body.angle)
-        vx, vy = body.velocity
-        speed = vx * c + vy * s
-        omega = body.angular_velocity
+        b, state = self._b, self.vehicle.state
+        p = _cp.cpBodyGetPosition(b)
+        angle = _cp.cpBodyGetAngle(b)
+        self.vehicle.set_centre(p.x, p.y, angle)
+        c, s = math.cos(angle), math.sin(angle)
+        v = _cp.cpBodyGetVelocity(b)
+        speed = v.x * c + v.y * s
+        omega = _cp.cpBodyGetAngularVelocity(b)
         if self.undisturbed():
             # Undisturbed: the car is where the bicycle model put it, at the period's end speed
             # (the control velocity was the mid-period one).
@@ -319,13 +325,13 @@ class World:
         dt = self.dt_s
         # The fastest point of each car: its commanded or actual (after an impact) linear speed
         # plus what a spin adds at its corners.
-        speeds = []
+        speeds, centres = [], []
         for car in self._cars:
-            body = car.body
-            vx, vy = body.velocity
+            v = _cp.cpBodyGetVelocity(car._b)
             linear = max(abs(car.vehicle.v_start_m_s), abs(car.vehicle.v_end_m_s),
-                         math.hypot(vx, vy))
-            speeds.append(linear + abs(body.angular_velocity) * car.radius)
+                         math.hypot(v.x, v.y))
+            speeds.append(linear + abs(_cp.cpBodyGetAngularVelocity(car._b)) * car.radius)
+            centres.append(car.vehicle.centre_xy())
         closing = 0.0
         xmin, ymin, xmax, ymax = self._bounds
         margin = 0.05 + COLLISION_SLOP_M
@@ -334,7 +340,7 @@ class World:
             if own < 1e-6:
                 continue
             reach = own * dt + margin
-            x, y = car.vehicle.centre_xy()
+            x, y = centres[i]
             r = car.radius + reach
             if x - r < xmin or x + r > xmax or y - r < ymin or y + r > ymax:
                 closing = max(closing, own)
@@ -345,7 +351,7 @@ class World:
             for j, other in enumerate(self._cars):
                 if j == i:
                     continue
-                ox, oy = other.vehicle.centre_xy()
+                ox, oy = centres[j]
                 rr = r + other.radius + speeds[j] * dt
                 if (x - ox) ** 2 + (y - oy) ** 2 < rr * rr:
                     closing = max(closing, own + speeds[j])
@@ -397,7 +403,8 @@ class World:
         xmin, ymin, xmax, ymax = self._bounds
         out = []
         for car in self._cars:
-            x, y = car.body.position
+            p = _cp.cpBodyGetPosition(car._b)
+            x, y = p.x, p.y
             if not (xmin - 1e-6 <= x <= xmax + 1e-6 and ymin - 1e-6 <= y <= ymax + 1e-6):
                 out.append("victim" if car.index is None else f"adversary{car.index}")
         return out
@@ -408,7 +415,19 @@ class World:
 
         Same result as ``RangeSensor.read`` over the scene's boxes, computed as two small
         matrix products over cached box axes (only the adversaries' rows change per step).
+        ``victim_ranges_batch`` computes the same for many worlds at once.
         """
+        axes, axis_dot_centre, half, base, x, y, c, s = self._sensor_state()
+        n_boxes = len(self._centres)
+        if n_boxes == 0:
+            return np.full(self.sensor.n_rays, self.sensor.max_range_m, dtype=np.float32)
+        d = axes @ (base @ np.array(((c, s), (-s, c)))).T  # (2B, R) ray directions per axis
+        o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
+        return _slab_ranges(d, o, half, n_boxes, self.sensor.max_range_m)
+
+    def _sensor_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float,
+                                     float, float, float]:
+        """The cached box axes with the adversaries' rows updated; the victim's x, y, cos, sin."""
         axes, axis_dot_centre, half, base = self._sensor_axes()
         n_static, n_boxes = len(self._static_boxes), len(self._centres)
         for j, adversary in enumerate(self.adversaries):
@@ -417,30 +436,9 @@ class World:
             k, m = n_static + j, n_boxes + n_static + j
             axes[k, 0], axes[k, 1], axes[m, 0], axes[m, 1] = c, s, -s, c
             axis_dot_centre[k], axis_dot_centre[m] = c * x + s * y, -s * x + c * y
-        if n_boxes == 0:
-            return np.full(self.sensor.n_rays, self.sensor.max_range_m, dtype=np.float32)
         x, y = self.victim.centre_xy()
         c, s = math.cos(self.victim.state.heading_rad), math.sin(self.victim.state.heading_rad)
-        d = axes @ (base @ np.array(((c, s), (-s, c)))).T  # (2B, R) ray directions per axis
-        o = axes @ np.array((x, y)) - axis_dot_centre  # (2B,) ray origin per axis
-        flat = np.abs(d) < 1e-12
-        any_flat = bool(flat.any())
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv = 1.0 / (np.where(flat, 1e-12, d) if any_flat else d)
-            t1 = (-half - o)[:, None] * inv
-            t2 = (half - o)[:, None] * inv
-        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-        if any_flat:
-            # An axis-parallel ray crosses that slab always (origin inside it) or never.
-            inside = np.broadcast_to((np.abs(o) <= half)[:, None], d.shape)
-            lo[flat] = np.where(inside[flat], -np.inf, np.inf)
-            hi[flat] = np.inf
-        t_near = lo.reshape(2, n_boxes, -1).max(axis=0)
-        t_far = hi.reshape(2, n_boxes, -1).min(axis=0)
-        t_hit = np.maximum(t_near, 0.0)
-        hit = (t_far >= t_hit) & (t_near < np.inf)
-        dist = np.where(hit, t_hit, np.inf).min(axis=0)
-        return np.minimum(dist, self.sensor.max_range_m).astype(np.float32)
+        return axes, axis_dot_centre, half, base, x, y, c, s
 
     def _sensor_axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         cache = getattr(self, "_axes_cache", None)
@@ -462,7 +460,10 @@ class World:
         ``rule`` overrides it: ``centre`` inside the area, or any part of its ``footprint``
         overlapping it.
         """
-        return self.in_box(vehicle, self.layout.block_area, rule or self.layout.block_rule)
+        test = getattr(self, "_block_test", None)
+        if test is None:
+            test = self._block_test = BoxTest(self.layout.block_area)
+        return test(vehicle, rule or self.layout.block_rule)
 
     def in_box(self, vehicle: Vehicle, b: Box, rule: str) -> bool:
         """Whether ``vehicle`` is in box ``b`` by ``rule`` (``centre`` or ``footprint``)."""
@@ -477,6 +478,106 @@ class World:
     def victim_pose(self) -> Pose:
         """The victim's centre pose."""
         return self.victim.centre_pose()
+
+
+def _slab_ranges(d: np.ndarray, o: np.ndarray, half: np.ndarray, n_boxes: int,
+                 max_range_m: float) -> np.ndarray:
+    """Ranges from ray directions ``d`` (..., 2B, R) and origins ``o`` (..., 2B) per box axis.
+
+    The slab method, element by element (so a batch of worlds gives each world's numbers
+    exactly): per box the entry and exit distances over its two axes, the nearest hit per ray.
+    """
+    flat = np.abs(d) < 1e-12
+    if flat.any():
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = 1.0 / np.where(flat, 1e-12, d)
+            t1 = (-half - o)[..., None] * inv
+            t2 = (half - o)[..., None] * inv
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+        # An axis-parallel ray crosses that slab always (origin inside it) or never.
+        inside = np.broadcast_to((np.abs(o) <= half)[..., None], d.shape)
+        lo[flat] = np.where(inside[flat], -np.inf, np.inf)
+        hi[flat] = np.inf
+    else:  # |d| >= 1e-12 everywhere: nothing to silence (the context costs ~1/5 of a read)
+        inv = 1.0 / d
+        t1 = (-half - o)[..., None] * inv
+        t2 = (half - o)[..., None] * inv
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+    shape = (*d.shape[:-2], 2, n_boxes, d.shape[-1])
+    t_near = lo.reshape(shape).max(axis=-3)
+    t_far = hi.reshape(shape).min(axis=-3)
+    t_hit = np.maximum(t_near, 0.0)
+    hit = (t_far >= t_hit) & (t_near < np.inf)
+    dist = np.where(hit, t_hit, np.inf).min(axis=-2)
+    return np.minimum(dist, max_range_m).astype(np.float32)
+
+
+def victim_ranges_batch(worlds: Sequence[World]) -> list[np.ndarray]:
+    """``[w.victim_ranges() for w in worlds]``, the same numbers, with numpy calls per group.
+
+    Worlds with the same number of boxes and the same sensor are stacked: their matrix
+    products run as one stacked ``matmul`` (each world's product is the same 2-D product as
+    on its own) and the slab arithmetic element by element over the stack.
+    """
+    out: list[np.ndarray | None] = [None] * len(worlds)
+    groups: dict[tuple[int, int, float], list[int]] = {}
+    for i, world in enumerate(worlds):
+        key = (len(world._centres), world.sensor.n_rays, world.sensor.max_range_m)
+        if key[0] == 0:
+            out[i] = world.victim_ranges()
+        else:
+            groups.setdefault(key, []).append(i)
+    for (n_boxes, _, max_range), members in groups.items():
+        if len(members) == 1:
+            out[members[0]] = worlds[members[0]].victim_ranges()
+            continue
+        states = [worlds[i]._sensor_state() for i in members]
+        axes = np.stack([st[0] for st in states])  # (W, 2B, 2)
+        offsets = np.stack([st[1] for st in states])  # (W, 2B)
+        half = np.stack([st[2] for st in states])  # (W, 2B)
+        base = states[0][3]  # (R, 2), the same rays in every world of the group
+        rot = np.array([((c, s), (-s, c)) for *_, c, s in states])  # (W, 2, 2)
+        xy = np.array([(x, y) for *_, x, y, _c, _s in states])  # (W, 2)
+        d = axes @ (base @ rot).transpose(0, 2, 1)  # (W, 2B, R)
+        o = (axes @ xy[:, :, None])[..., 0] - offsets  # (W, 2B)
+        ranges = _slab_ranges(d, o, half, n_boxes, max_range)
+        for row, i in enumerate(members):
+            out[i] = ranges[row]
+    return out  # type: ignore[return-value]
+
+
+class BoxTest:
+    """``World.in_box`` for one fixed box, with the box's constants computed once.
+
+    The same arithmetic in the same order as ``Box.contains`` (rule ``centre``) and
+    ``_rects_overlap`` (rule ``footprint``), so the same answers; the hot loops call it for the
+    blocking area of every adversary on every step.
+    """
+
+    __slots__ = ("_centre", "_corners", "_axes")
+
+    def __init__(self, b: Box) -> None:
+        c, s = math.cos(b.heading_rad), math.sin(b.heading_rad)
+        self._centre = (c, s, b.x_m, b.y_m, b.length_m / 2.0, b.width_m / 2.0)
+        self._corners = _corners(b.x_m, b.y_m, b.heading_rad, b.length_m, b.width_m)
+        self._axes = ((c, s), (-s, c))
+
+    def __call__(self, vehicle: Vehicle, rule: str) -> bool:
+        """Whether ``vehicle`` is in the box by ``rule`` (``centre`` or ``footprint``)."""
+        x, y = vehicle.centre_xy()
+        if rule == "centre":
+            c, s, bx, by, hl, hw = self._centre
+            dx, dy = x - bx, y - by
+            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+        h, p = vehicle.state.heading_rad, vehicle.params
+        ca, cb = _corners(x, y, h, p.length_m, p.width_m), self._corners
+        c, s = math.cos(h), math.sin(h)
+        for ax, ay in ((c, s), (-s, c), *self._axes):
+            pa = [px * ax + py * ay for px, py in ca]
+            pb = [px * ax + py * ay for px, py in cb]
+            if max(pa) < min(pb) or max(pb) < min(pa):
+                return False
+        return True
 
 
 def _unpack(action: Sequence[float] | np.ndarray | None) -> tuple[float, float, float, bool]:
