@@ -543,4 +543,5 @@ policies:
       scripted-exit: 0.646
       none: 1.0
     kept_checkpoint: 'the evaluation with the best mean success against the adversaries among those with
-      nominal >= 0.97 (100 episodes per condition every 50k steps): 100k of 300k PPO steps'
+      nominal >= 0.97 (100 episodes per condition every 50k steps): the last, at 300k PPO steps (score
+      0.39 against 0.35 at the start)'
