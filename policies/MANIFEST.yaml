@@ -472,39 +472,39 @@ policies:
       wall_time_s: 1291.2
       curve: reports/training/victim_rl_stage1_curve.csv
   adversary_zero_sum_family.zip:
-    sha256: af85d84f90e7bdf00a045689cec26be3006872b6e419c30e2dbcf6e301cff29d
+    sha256: ee875809c1ad66dfc40062efabf7164f822bc36696eac1c53e91a5c12664ab1f
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 5bdeb1854b291e855948050d22a1dcb39ac2ae2f
+    commit: 49e4da70d0f7de3bf4ec6c70b0b26278b7ded326
     env_version: 1
-    created: '2026-12-16T07:30:23+00:00'
+    created: '2026-12-16T09:40:29+00:00'
     role: adversary
     reward: zero-sum
     env_id: advtest/AdversarialParking-v1
     config: configs/adversary_zero_sum_family.yaml
     command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_family.yaml
-      --victim victim --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip
-    victim: victim
+      --victim victim_rl --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip
+    victim: victim_rl
+    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
     scenario: scenarios/attack_family
     kept_checkpoint:
-      env_steps: 250016
+      env_steps: 450016
       rule: lowest victim success among the periodic evaluations
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 600000
     init: null
-    wall_time_s: 411.0
+    wall_time_s: 1117.3
     curve: reports/training/adversary_zero_sum_family_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.176
-      adversary_victim_contact_rate: 0.248
-      victim_collision_rate: 0.29
-      collisions_all: 12.068
-      collisions_env: 11.82
-      block_time_steps: 151.808
-      timeout_rate: 0.534
-    victim_sha256: ddfa5bdf63f111503e472733d559d73cd8728bec85c62422030fc7efa9f99d36
+      victim_success: 0.05
+      adversary_victim_contact_rate: 0.922
+      victim_collision_rate: 0.948
+      collisions_all: 1.246
+      collisions_env: 0.314
+      block_time_steps: 21.146
+      timeout_rate: 0.002
