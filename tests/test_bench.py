@@ -50,7 +50,9 @@ def test_interleaved_rounds_become_pyperf_runs_in_alternating_order(suite):
     assert runs[0].warmups and not runs[1].warmups
     # one value per round: seconds per step; loops = the chunk's steps
     assert all(len(r.values) == 1 for r in runs)
-    assert runs[0].get_metadata()["loops"] == pytest.approx(30, abs=3)
+    # at least 30 ms of busy-waiting at 1000 steps/s (more when the machine preempts the loop)
+    assert runs[0].get_metadata()["loops"] >= 29
+    assert runs[1].values[0] == pytest.approx(1e-3, rel=0.05)  # seconds per step
     assert timed["a"].rate() == pytest.approx(1000.0, rel=0.05)
     assert timed["b"].rate() == pytest.approx(3000.0, rel=0.05)
     figure = suite._figure("b", timed["b"], ratio_to=timed["a"], ratio_name="a")
