@@ -203,8 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
     p = sub.add_parser("search-bench", help="compare corner-case search methods (random, "
-                                            "falsify, CMA-ES, cross-entropy, learned "
-                                            "adversaries) on one scenario and budget")
+                                            "falsify, CMA-ES, cross-entropy, VerifAI, "
+                                            "learned adversaries) on one scenario and budget")
     p.add_argument("scenario", nargs="?", default="adjacent_exit",
                    help="scenario file or shipped stem (default adjacent_exit)")
     p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
@@ -214,8 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated episodes per method and seed (default 300)")
     p.add_argument("--seeds", type=_positive, default=3, help="seeds 0..R-1 (default 3)")
     p.add_argument("--methods", default=None,
-                   help="comma list of random, falsify, cma-es, cross-entropy, zero-sum, safe "
-                        "(default all)")
+                   help="comma list of random, falsify, cma-es, cross-entropy, verifai-halton, "
+                        "verifai-ce, verifai-sa, verifai-bo, zero-sum, safe (default all but "
+                        "verifai-bo)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default runs/search; not with --publish)")
     p.add_argument("--publish", action="store_true",
@@ -379,7 +380,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                                max_examples=args.max_examples, seed=args.seed, out=args.out,
                                fail_on_found=args.fail_on_found)
     if args.command == "estimate":
-        from advtest.estimate import estimate_command
+        from advtest.estimate import Settings, estimate_command
 
         if not 0.0 < args.defensive <= 1.0:
             print(f"advtest: --defensive must be in (0, 1], got {args.defensive}",
@@ -387,7 +388,8 @@ def _dispatch(args: argparse.Namespace) -> int:
             return 1
         return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
                                 episodes=args.episodes, seed=args.seed, method=args.method,
-                                out=args.out, stages=args.stages, defensive=args.defensive)
+                                out=args.out, settings=Settings(stages=args.stages,
+                                                                defensive=args.defensive))
     if args.command == "search-bench":
         from advtest.commands import search_bench
 

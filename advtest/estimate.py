@@ -73,6 +73,9 @@ class Factor:
         a: Beta shape a (1 with b = 1: the nominal uniform).
         b: Beta shape b.
         probs: A ``categorical`` factor's probabilities (nominal: all equal).
+        floor: The nominal law's share in this factor's own mixture
+            ``floor * nominal + (1 - floor) * fit``: the factor's density ratio to the nominal
+            law is at least ``floor`` everywhere, so no CE fit drops part of the support.
     """
 
     kind: Literal["beta", "categorical"]
@@ -81,6 +84,7 @@ class Factor:
     a: float = 1.0
     b: float = 1.0
     probs: tuple[float, ...] = ()
+    floor: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -125,30 +129,37 @@ def sample_proposal(proposal: Proposal, rng: np.random.Generator, n: int) -> np.
     nominal = rng.random(n) < proposal.defensive
     columns = []
     for factor in proposal.factors:
+        # A factor's own floor: this column alone drawn from the nominal law.
+        plain = nominal | (rng.random(n) < factor.floor) if factor.floor > 0 else nominal
         if factor.kind == "beta":
-            unit = np.where(nominal, rng.random(n), rng.beta(factor.a, factor.b, n))
+            unit = np.where(plain, rng.random(n), rng.beta(factor.a, factor.b, n))
             columns.append(factor.lo + unit * (factor.hi - factor.lo))
         else:
             k = len(factor.probs)
             uniform = rng.integers(k, size=n)
             adapted = rng.choice(k, size=n, p=np.asarray(factor.probs) / sum(factor.probs))
-            columns.append(np.where(nominal, uniform, adapted).astype(float))
+            columns.append(np.where(plain, uniform, adapted).astype(float))
     return np.column_stack(columns) if columns else np.zeros((n, 0))
 
 
 def log_density_ratio(factors: Sequence[Factor], x: np.ndarray) -> np.ndarray:
-    """``log g(x) / p(x)`` per row: the adapted product against the nominal law."""
+    """``log g(x) / p(x)`` per row: the adapted product (floors included) against the nominal."""
     from scipy.stats import beta
 
     total = np.zeros(len(x))
     for j, factor in enumerate(factors):
         if factor.kind == "beta":
             unit = (x[:, j] - factor.lo) / (factor.hi - factor.lo)
-            total += beta.logpdf(np.clip(unit, 0.0, 1.0), factor.a, factor.b)
+            log_fit = beta.logpdf(np.clip(unit, 0.0, 1.0), factor.a, factor.b)
         else:
             probs = np.asarray(factor.probs) / sum(factor.probs)
             with np.errstate(divide="ignore"):
-                total += np.log(probs[x[:, j].astype(int)] * len(probs))
+                log_fit = np.log(probs[x[:, j].astype(int)] * len(probs))
+        if factor.floor > 0:
+            with np.errstate(divide="ignore"):
+                log_fit = np.logaddexp(math.log(factor.floor),
+                                       math.log1p(-factor.floor) + log_fit)
+        total += log_fit
     return total
 
 
@@ -173,13 +184,14 @@ def ce_level(scores: np.ndarray, rho: float, threshold: float = 1.0,
 
 
 def ce_update(proposal: Proposal, x: np.ndarray, weights: np.ndarray, elite: np.ndarray, *,
-              smoothing: float = 0.7) -> Proposal:
+              smoothing: float = 0.7,
+              max_concentration: float = MAX_CONCENTRATION) -> Proposal:
     """Refit the proposal's factors to the elite rows weighted by their likelihood ratios.
 
     Beta factors by weighted moments (mean ``m``, variance ``v``: ``a + b = m (1 - m) / v - 1``,
-    kept within [2, ``MAX_CONCENTRATION``] and each shape at least 1), categorical ones by
+    kept within [2, ``max_concentration``] and each shape at least 1), categorical ones by
     weighted frequencies; each new value is ``smoothing * fit + (1 - smoothing) * previous``.
-    With no elite weight the proposal is returned unchanged.
+    Each factor keeps its ``floor``. With no elite weight the proposal is returned unchanged.
     """
     w = np.where(elite, weights, 0.0)
     if not np.any(w > 0):
@@ -192,8 +204,8 @@ def ce_update(proposal: Proposal, x: np.ndarray, weights: np.ndarray, elite: np.
             m = float(np.sum(w * unit))
             v = float(np.sum(w * (unit - m) ** 2))
             m = min(max(m, 1e-3), 1.0 - 1e-3)
-            c = MAX_CONCENTRATION if v <= 0 else m * (1.0 - m) / v - 1.0
-            c = min(max(c, 2.0), MAX_CONCENTRATION)
+            c = max_concentration if v <= 0 else m * (1.0 - m) / v - 1.0
+            c = min(max(c, 2.0), max_concentration)
             a, b = max(1.0, m * c), max(1.0, (1.0 - m) * c)
             factors.append(replace(factor, a=smoothing * a + (1 - smoothing) * factor.a,
                                    b=smoothing * b + (1 - smoothing) * factor.b))
@@ -322,6 +334,8 @@ Evaluate = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray]]
 def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, episodes: int,
                            seed: int, stages: int = 3, ce_share: float = 0.5, rho: float = 0.1,
                            defensive: float = 0.1, smoothing: float = 0.7,
+                           floor: float = 0.0, min_failures: int = 5,
+                           max_concentration: float = MAX_CONCENTRATION,
                            confidence: float = 0.95) -> CrossEntropyResult:
     """Adapt a proposal over ``stages`` CE stages, then estimate P(failure) by IS.
 
@@ -336,6 +350,10 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
         rho: Elite fraction.
         defensive: Nominal share of every proposal.
         smoothing: Weight of a new CE fit against the previous proposal.
+        floor: Every factor's own nominal share (:attr:`Factor.floor`).
+        min_failures: Failures among the CE episodes from which the elite are the failures
+            alone (:func:`ce_level`).
+        max_concentration: Largest ``a + b`` of a Beta factor's fit.
         confidence: Of the interval.
 
     Raises:
@@ -345,7 +363,7 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
     final_n = episodes - per_stage * stages
     if (stages and per_stage < 2) or final_n < 2:
         raise ValueError(f"{episodes} episodes are too few for {stages} CE stages")
-    proposal = Proposal(tuple(factors), defensive)
+    proposal = Proposal(tuple(replace(f, floor=floor) for f in factors), defensive)
     history: list[Stage] = []
     for k in range(stages + 1):
         n = per_stage if k < stages else final_n
@@ -361,9 +379,9 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
             pooled_x = np.concatenate([s.x for s in history])
             pooled_w = np.concatenate([s.weights for s in history])
             pooled_scores = np.concatenate([s.scores for s in history])
-            stage.level = ce_level(pooled_scores, rho)
+            stage.level = ce_level(pooled_scores, rho, min_failures=min_failures)
             proposal = ce_update(proposal, pooled_x, pooled_w, pooled_scores >= stage.level,
-                                 smoothing=smoothing)
+                                 smoothing=smoothing, max_concentration=max_concentration)
     final = history[-1]
     return CrossEntropyResult(importance_estimate(final.failed, final.weights, confidence),
                               history)
@@ -483,12 +501,83 @@ def _estimate_summary(estimate: Estimate) -> dict[str, Any]:
     return data
 
 
+def weight_diagnostics(failed: np.ndarray, weights: np.ndarray) -> dict[str, Any]:
+    """How heavy-tailed the failures' likelihood ratios are (the reliability checks).
+
+    Returns:
+        ``failure_ess``: Kish's effective sample size of the failures' weights, ``(sum_F
+        w)^2 / sum_F w^2`` (the estimate rests on about this many equally weighted failures);
+        ``max_failure_weight``; ``max_share``: the largest single failure's share of the
+        estimate.
+    """
+    wf = np.asarray(weights, float)[np.asarray(failed, bool)]
+    if not len(wf) or wf.sum() <= 0:
+        return {"failure_ess": 0.0, "max_failure_weight": None, "max_share": None}
+    return {"failure_ess": float(wf.sum() ** 2 / np.sum(wf ** 2)),
+            "max_failure_weight": float(wf.max()), "max_share": float(wf.max() / wf.sum())}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The importance-sampling knobs of ``advtest estimate`` (see :func:`cross_entropy_estimate`).
+
+    Attributes:
+        stages: CE stages before the final one.
+        ce_share: Share of the episodes spent on the CE stages.
+        defensive: Nominal share of the whole proposal (weights at most ``1 / defensive``).
+        floor: Every factor's own nominal share.
+        min_failures: CE failures from which the elite are the failures alone.
+        max_concentration: Largest ``a + b`` of a Beta fit.
+    """
+
+    stages: int = 3
+    ce_share: float = 0.5
+    defensive: float = 0.1
+    floor: float = 0.0
+    min_failures: int = 5
+    max_concentration: float = MAX_CONCENTRATION
+
+
+def importance_run(spec: Any, *, victim: str, adversary: str, episodes: int, seed: int,
+                   settings: Settings = Settings(), confidence: float = 0.95,
+                   ) -> tuple[dict[str, Any], Estimate, list[dict[str, Any]]]:
+    """Importance sampling on one scenario and seed: the summary, the estimate, the episodes.
+
+    The summary holds the settings, the CE stages and their proposals, and the final stage's
+    weight diagnostics (:func:`weight_diagnostics`); each episode row its likelihood ratio.
+    """
+    from advtest.scenario.free import free_parameters, spec_search_data
+
+    parameters = free_parameters(spec_search_data(spec))
+    evaluator = ScenarioEvaluator(spec, parameters, victim=victim, adversary=adversary,
+                                  seed=seed)
+    result = cross_entropy_estimate(
+        evaluator, nominal_factors(parameters), episodes=episodes, seed=seed,
+        stages=settings.stages, ce_share=settings.ce_share, defensive=settings.defensive,
+        floor=settings.floor, min_failures=settings.min_failures,
+        max_concentration=settings.max_concentration, confidence=confidence)
+    rows = evaluator.episodes
+    weights = np.concatenate([s.weights for s in result.stages])
+    for row, weight in zip(rows, weights.tolist(), strict=True):
+        row["weight"] = weight
+    summary = dict(
+        method="is", estimate=_estimate_summary(result.estimate),
+        ce_episodes=result.ce_episodes, final_episodes=len(result.final.x),
+        settings=asdict(settings), max_weight=float(result.final.weights.max()),
+        **weight_diagnostics(result.final.failed, result.final.weights),
+        weights_finite=bool(np.all(np.isfinite(weights))),
+        parameters=[p.name for p in parameters],
+        stages=[{"episodes": len(s.x), "failures": int(s.failed.sum()),
+                 "level": s.level, "proposal": _proposal_summary(parameters, s.proposal)}
+                for s in result.stages])
+    return summary, result.estimate, rows
+
+
 def estimate_command(scenario: str, *, victim: str, adversary: str, episodes: int, seed: int,
-                     method: str, out: Path, stages: int = 3, defensive: float = 0.1,
+                     method: str, out: Path, settings: Settings = Settings(),
                      confidence: float = 0.95) -> int:
     """``advtest estimate``: estimate P(failure), write ``estimate.json`` and print a summary."""
     from advtest.paths import resolve_scenario
-    from advtest.scenario.free import free_parameters, spec_search_data
     from advtest.scenario.loader import load_scenario
 
     path = resolve_scenario(scenario)
@@ -503,26 +592,10 @@ def estimate_command(scenario: str, *, victim: str, adversary: str, episodes: in
         estimate = mc_estimate(sum(r["failed"] for r in rows), episodes, confidence)
         summary.update(method="mc", estimate=_estimate_summary(estimate))
     else:
-        parameters = free_parameters(spec_search_data(spec))
-        evaluator = ScenarioEvaluator(spec, parameters, victim=victim, adversary=adversary,
-                                      seed=seed)
-        result = cross_entropy_estimate(evaluator, nominal_factors(parameters),
-                                        episodes=episodes, seed=seed, stages=stages,
-                                        defensive=defensive, confidence=confidence)
-        estimate = result.estimate
-        rows = evaluator.episodes
-        weights = np.concatenate([s.weights for s in result.stages])
-        for row, weight in zip(rows, weights.tolist(), strict=True):
-            row["weight"] = weight
-        summary.update(
-            method="is", estimate=_estimate_summary(estimate),
-            ce_episodes=result.ce_episodes, final_episodes=len(result.final.x),
-            defensive=defensive, max_weight=float(result.final.weights.max()),
-            weights_finite=bool(np.all(np.isfinite(weights))),
-            parameters=[p.name for p in parameters],
-            stages=[{"episodes": len(s.x), "failures": int(s.failed.sum()),
-                     "level": s.level, "proposal": _proposal_summary(parameters, s.proposal)}
-                    for s in result.stages])
+        found, estimate, rows = importance_run(spec, victim=victim, adversary=adversary,
+                                               episodes=episodes, seed=seed,
+                                               settings=settings, confidence=confidence)
+        summary.update(found)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "estimate.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

@@ -19,6 +19,15 @@ scenario and victim, and each is repeated over ``seeds`` seeds (``0 .. seeds - 1
 - ``cross-entropy``: the cross-entropy proposal adaptation of ``advtest estimate``
   (:func:`advtest.estimate.cross_entropy_estimate`) used as a search: every CE stage's episodes
   and the final stage's count.
+- ``verifai-halton``, ``verifai-ce``, ``verifai-sa`` and ``verifai-bo``: the samplers of the peer
+  tool VerifAI (the ``verifai`` package, optional extra ``verifai``; Halton, cross-entropy,
+  simulated annealing and Bayesian optimisation, the last needing GPyOpt too) over a VerifAI
+  ``FeatureSpace`` built from the free parameters (a ``Box`` per ``uniform``, a ``DiscreteBox``
+  of value indices per ``randint``/``choice``), fed back the robustness ``-1`` for a failure and
+  ``1 - score`` for a success (:func:`verifai_robustness`), one episode at a time as VerifAI's
+  own falsifier does (Halton, which takes no feedback, in one batch). Left out, with a note,
+  when ``verifai`` (or GPyOpt) is not installed. ``verifai-bo`` refits a Gaussian process per
+  episode and is not in the default method list (:data:`DEFAULT_METHODS`).
 - ``zero-sum`` and ``safe``: the shipped learned adversaries, ``BUDGET`` episodes of ``advtest
   run SCENARIO --adversary KIND``, their *training* counted in the budget: the policy's
   ``env_steps`` in ``policies/MANIFEST.yaml`` (plus those of the policy it was initialised
@@ -41,6 +50,7 @@ impact speed. Across seeds each figure has its mean, min-max and Student t 95% i
 from __future__ import annotations
 
 import math
+import random
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -54,11 +64,22 @@ from advtest.harness.records import EpisodeRecord
 from advtest.scenario.free import FreeParameter, free_parameters, spec_search_data
 from advtest.scenario.spec import ScenarioSpec
 
-#: The methods, in table order.
-METHODS: tuple[str, ...] = ("random", "falsify", "cma-es", "cross-entropy", "zero-sum", "safe")
-#: Methods that search with ``--adversary`` (the others are the learned adversaries).
-SEARCH_METHODS: tuple[str, ...] = METHODS[:4]
+#: VerifAI's samplers: method name -> the ``FeatureSampler`` factory that makes it.
+VERIFAI_SAMPLERS: dict[str, str] = {
+    "verifai-halton": "haltonSamplerFor", "verifai-ce": "crossEntropySamplerFor",
+    "verifai-sa": "simulatedAnnealingSamplerFor", "verifai-bo": "bayesianOptimizationSamplerFor"}
 LEARNED: tuple[str, ...] = ("zero-sum", "safe")
+#: Methods that search with ``--adversary`` (the others are the learned adversaries).
+SEARCH_METHODS: tuple[str, ...] = ("random", "falsify", "cma-es", "cross-entropy",
+                                   *VERIFAI_SAMPLERS)
+#: The methods, in table order.
+METHODS: tuple[str, ...] = (*SEARCH_METHODS, *LEARNED)
+#: What runs without ``--methods``: every method but ``verifai-bo``, whose Gaussian-process
+#: refit per episode costs far more CPU than the episodes it chooses.
+DEFAULT_METHODS: tuple[str, ...] = tuple(m for m in METHODS if m != "verifai-bo")
+#: The optional extra that brings a method's package (a method without one always runs).
+METHOD_EXTRAS: dict[str, str] = {"cma-es": "search", **dict.fromkeys(VERIFAI_SAMPLERS,
+                                                                     "verifai")}
 #: Cross-entropy stages at most (fewer for a budget too small for two episodes a stage).
 CE_STAGES = 5
 
@@ -215,6 +236,104 @@ def search_ce(spec: ScenarioSpec, *, victim: str, adversary: str, budget: int,
     return evaluator.records, {"stages": stages}
 
 
+def verifai_space(parameters: Sequence[FreeParameter]) -> Any:
+    """A VerifAI ``FeatureSpace`` with one feature ``xNN`` per free parameter, in order.
+
+    A ``uniform`` is a ``Box`` on its range, a ``randint``/``choice`` of ``k`` values a
+    ``DiscreteBox`` on the value indices ``0 .. k-1`` (the rows of
+    :func:`advtest.estimate.decode`).
+    """
+    from verifai.features import Box, DiscreteBox, Feature, FeatureSpace
+
+    features = {}
+    for j, parameter in enumerate(parameters):
+        if parameter.kind == "uniform":
+            domain = Box((float(parameter.args[0]), float(parameter.args[1])))
+        else:
+            domain = DiscreteBox((0, len(parameter.values) - 1))
+        features[f"x{j:02d}"] = Feature(domain)
+    return FeatureSpace(features)
+
+
+def verifai_robustness(score: float, failed: bool) -> float:
+    """VerifAI's feedback ``rho``: negative for a counterexample (a failure), as VerifAI reads it.
+
+    ``-1`` for a failure, ``1 - score`` (in ``(0, 1]``) for a success, so that VerifAI's
+    minimisers (annealing, Bayesian optimisation) also climb toward near misses.
+    """
+    return -1.0 if failed else 1.0 - float(score)
+
+
+def verifai_sampler(method: str, space: Any, *, budget: int, seed: int) -> Any:
+    """The VerifAI ``FeatureSampler`` of a :data:`VERIFAI_SAMPLERS` method.
+
+    Parameters are VerifAI's defaults except: Halton starts at index ``seed * budget`` (each
+    seed its own stretch of the sequence); annealing starts at temperature 1 with proposal
+    width decay 0.9 and enough epochs never to end within the budget (VerifAI 2.2.0's annealer
+    raises ``NameError`` instead of ``TerminationException`` when its epochs run out).
+
+    Raises:
+        ImportError: ``verifai`` (or, for ``verifai-bo``, ``GPyOpt``) is not installed.
+    """
+    from dotmap import DotMap
+    from verifai.samplers import FeatureSampler
+
+    make = getattr(FeatureSampler, VERIFAI_SAMPLERS[method])
+    if method == "verifai-halton":
+        return make(space, DotMap(sample_index=seed * budget, bases_skipped=0))
+    if method == "verifai-sa":
+        return make(space, DotMap(T=1.0, decay_rate=0.9, iterations=100, num_epoch=budget + 1))
+    if method == "verifai-bo":
+        import GPyOpt  # noqa: F401  (VerifAI raises RuntimeError without it, at the first use)
+    return make(space)
+
+
+def search_verifai(spec: ScenarioSpec, *, victim: str, adversary: str, budget: int, seed: int,
+                   method: str) -> tuple[list[EpisodeRecord], dict[str, Any]]:
+    """One of VerifAI's samplers over the free parameters, fed back each episode's robustness.
+
+    VerifAI draws from the global ``numpy.random`` and ``random`` streams: both are seeded with
+    ``seed`` here and restored afterwards.
+
+    Raises:
+        ImportError: ``verifai`` is not installed (``pip install 'advtest[verifai]'``).
+    """
+    from advtest.estimate import ScenarioEvaluator
+
+    parameters = _free(spec)
+    space = verifai_space(parameters)
+    names = [name for name, _ in space.namedFeatures]
+    evaluator = ScenarioEvaluator(spec, parameters, victim=victim, adversary=adversary,
+                                  seed=seed)
+    # Halton takes no feedback: drawing the whole budget first draws the same points.
+    batch = budget if method == "verifai-halton" else 1
+    saved = np.random.get_state(), random.getstate()
+    np.random.seed(seed)
+    random.seed(seed)
+    try:
+        sampler = verifai_sampler(method, space, budget=budget, seed=seed)
+        call = 0
+        while len(evaluator.records) < budget:
+            drawn = [sampler.getSample()
+                     for _ in range(min(batch, budget - len(evaluator.records)))]
+            rows = np.array([[float(getattr(point, name)[0]) for name in names]
+                             for point, _ in drawn])
+            scores, failed = evaluator(rows, call)
+            call += 1
+            for (point, info), score, fail in zip(drawn, scores, failed, strict=True):
+                sampler.update(point, info, verifai_robustness(score, bool(fail)))
+    finally:
+        np.random.set_state(saved[0])
+        random.setstate(saved[1])
+    import verifai
+
+    version = getattr(verifai, "__version__", None)
+    if version is None:
+        from importlib.metadata import version as dist_version
+        version = dist_version("verifai")
+    return evaluator.records, {"verifai": version, "sampler": VERIFAI_SAMPLERS[method]}
+
+
 def training_cost(kind: str) -> dict[str, Any]:
     """A shipped adversary's training from ``policies/MANIFEST.yaml``, ``init`` chain included.
 
@@ -259,8 +378,12 @@ def run_method(method: str, spec: ScenarioSpec, path: str, *, victim: str, adver
     else:
         searches: dict[str, Callable[..., tuple[list[EpisodeRecord], dict[str, Any]]]] = {
             "falsify": search_falsify, "cma-es": search_cma, "cross-entropy": search_ce}
-        records, notes = searches[method](spec, victim=victim, adversary=adversary,
-                                          budget=budget, seed=seed)
+        if method in VERIFAI_SAMPLERS:
+            records, notes = search_verifai(spec, victim=victim, adversary=adversary,
+                                            budget=budget, seed=seed, method=method)
+        else:
+            records, notes = searches[method](spec, victim=victim, adversary=adversary,
+                                              budget=budget, seed=seed)
     run = MethodRun(method, seed, records, time.process_time() - cpu,
                     time.perf_counter() - wall, notes=notes)
     if method in LEARNED:
@@ -345,11 +468,12 @@ def summarise(per_seed: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def benchmark(spec: ScenarioSpec, path: str, *, victim: str, adversary: str, budget: int,
-              seeds: int, methods: Sequence[str] = METHODS,
+              seeds: int, methods: Sequence[str] = DEFAULT_METHODS,
               progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Every method over seeds ``0 .. seeds - 1``: per-seed figures and their summaries.
 
-    A method that cannot run here (``cma`` not installed) is listed under ``skipped`` with why.
+    A method that cannot run here (``cma`` or ``verifai`` not installed) is listed under
+    ``skipped`` with why.
     """
     out: dict[str, Any] = {"methods": {}, "skipped": {}}
     # One untimed episode per adversary first: the lazy imports (torch, SB3, gymnasium) would
@@ -370,8 +494,11 @@ def benchmark(spec: ScenarioSpec, path: str, *, victim: str, adversary: str, bud
                     progress(f"{method} seed {seed}: {per_seed[-1]['failures']} failures in "
                              f"{len(run.records)} episodes, {run.cpu_s:.1f} CPU s")
         except ImportError as exc:
+            extra = METHOD_EXTRAS.get(method)
+            if extra is None:
+                raise
             out["skipped"][method] = (f"{exc.name or exc} is not installed (pip install "
-                                      f"'advtest[search]')")
+                                      f"'advtest[{extra}]')")
             continue
         out["methods"][method] = {"per_seed": per_seed, "summary": summarise(per_seed)}
     return out

@@ -13,14 +13,20 @@ from advtest.commands.search_bench import search_bench_command
 from advtest.scenario.free import free_parameters, spec_search_data
 from advtest.scenario.loader import load_scenario
 from advtest.search_bench import (
+    DEFAULT_METHODS,
     METHODS,
     SUMMARISED,
+    VERIFAI_SAMPLERS,
+    benchmark,
     ce_stages,
     search_ce,
     search_cma,
     search_falsify,
+    search_verifai,
     training_cost,
     unit_rows,
+    verifai_robustness,
+    verifai_space,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +42,8 @@ def test_every_method_spends_the_budget_and_counts_its_failures(tmp_path):
     assert saved["setup"]["budget"] == 8 and saved["setup"]["victim"] == "scripted"
     assert "process_time" in saved["provenance"]["cpu_time"]
     methods = saved["methods"]
-    assert set(methods) | set(saved["skipped"]) == set(METHODS)
+    assert set(methods) | set(saved["skipped"]) == set(DEFAULT_METHODS)
+    assert "verifai-bo" not in DEFAULT_METHODS and "verifai-bo" in METHODS
     assert "random" in methods and "falsify" in methods and "cross-entropy" in methods
     for name, entry in methods.items():
         (seed0,) = entry["per_seed"]
@@ -105,3 +112,42 @@ def test_guards(tmp_path, capsys):
         search_bench_command(scenario=str(NARROW), methods=["annealing"], out=tmp_path)
     assert main(["search-bench", "--publish", "--out", str(tmp_path / "o")]) != 0
     assert "drop --out" in capsys.readouterr().err
+
+
+def test_verifai_methods_are_skipped_with_a_note_without_the_package(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "verifai", None)  # import verifai raises ImportError
+    out = benchmark(load_scenario(NARROW), str(NARROW), victim="scripted", adversary="none",
+                    budget=2, seeds=1, methods=["random", "verifai-ce"])
+    assert list(out["methods"]) == ["random"]
+    assert "verifai" in out["skipped"]["verifai-ce"]
+    assert "advtest[verifai]" in out["skipped"]["verifai-ce"]
+
+
+def test_verifai_robustness_is_negative_exactly_for_failures():
+    assert verifai_robustness(1.0, True) == -1.0
+    assert verifai_robustness(0.999, False) == pytest.approx(0.001)
+    assert verifai_robustness(0.0, False) == 1.0
+
+
+def test_verifai_samplers_search_the_free_parameters_deterministically():
+    pytest.importorskip("verifai")
+    spec = load_scenario(NARROW)
+    parameters = free_parameters(spec_search_data(spec))
+    space = verifai_space(parameters)
+    assert len(space.namedFeatures) == len(parameters)
+    played = {}
+    for method in ("verifai-halton", "verifai-ce", "verifai-sa"):
+        runs = [search_verifai(spec, victim="scripted", adversary="none", budget=5, seed=2,
+                               method=method) for _ in range(2)]
+        records, notes = runs[0]
+        assert len(records) == 5 and notes["sampler"] == VERIFAI_SAMPLERS[method]
+        assert all(not r.success for r in records), method  # the scripted parker always fails
+        assert [(r.layout, r.position_error_m) for r in records] == [
+            (r.layout, r.position_error_m) for r in runs[1][0]], method
+        played[method] = records
+    # Halton: a different stretch of the sequence per seed.
+    other = search_verifai(spec, victim="scripted", adversary="none", budget=5, seed=3,
+                           method="verifai-halton")[0]
+    assert [r.layout for r in other] != [r.layout for r in played["verifai-halton"]]

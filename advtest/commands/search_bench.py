@@ -1,7 +1,7 @@
 """``advtest search-bench``: corner-case search methods on one scenario, victim and budget.
 
-Random sampling, falsify, CMA-ES, cross-entropy and the learned adversaries; the engine is
-:mod:`advtest.search_bench`.
+Random sampling, falsify, CMA-ES, cross-entropy, VerifAI's samplers and the learned
+adversaries; the engine is :mod:`advtest.search_bench`.
 
 Writes ``OUT/results.json`` (setup, provenance, per-seed figures and their summaries across
 seeds), ``OUT/report.md`` (the table) and ``OUT/failure_rates.svg``. ``--publish`` writes the
@@ -19,7 +19,13 @@ from typing import Any
 from advtest.commands.family import output_folder
 from advtest.harness.study import command_line, provenance
 from advtest.provenance import REPO_ROOT
-from advtest.search_bench import METHODS, benchmark, rate_plot, report_markdown
+from advtest.search_bench import (
+    DEFAULT_METHODS,
+    METHODS,
+    benchmark,
+    rate_plot,
+    report_markdown,
+)
 
 PUBLISHED_SEARCH = Path("reports/search")
 SCRATCH_SEARCH = Path("runs/search")
@@ -40,7 +46,7 @@ def search_bench_command(*, scenario: str = DEFAULT_SCENARIO, victim: str = "vic
     from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
 
-    methods = list(methods or METHODS)
+    methods = list(methods or DEFAULT_METHODS)
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         raise ValueError(f"unknown method(s) {', '.join(unknown)}; known: {', '.join(METHODS)}")
