@@ -202,6 +202,25 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trust_option(p)
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
+    p = sub.add_parser("estimate-validate", help="check advtest estimate's importance sampling "
+                                                 "against a plain Monte Carlo reference")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes per importance-sampling seed, CE stages included "
+                        "(default 1000)")
+    p.add_argument("--seeds", type=_positive, default=8, help="seeds 0..R-1 (default 8)")
+    p.add_argument("--reference", type=Path, nargs="+", required=True,
+                   help="estimate.json files of `advtest estimate SCENARIO --method mc` runs "
+                        "(distinct seeds), pooled into the plain-MC reference")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default runs/estimate-validate; not with --publish)")
+    p.add_argument("--publish", action="store_true",
+                   help="write reports/search/estimate.json and .md (needs a clean git tree)")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    _add_trust_option(p)
+
     p = sub.add_parser("search-bench", help="compare corner-case search methods (random, "
                                             "falsify, CMA-ES, cross-entropy, VerifAI, "
                                             "learned adversaries) on one scenario and budget")
@@ -390,6 +409,10 @@ def _dispatch(args: argparse.Namespace) -> int:
                                 episodes=args.episodes, seed=args.seed, method=args.method,
                                 out=args.out, settings=Settings(stages=args.stages,
                                                                 defensive=args.defensive))
+    if args.command == "estimate-validate":
+        from advtest.commands import estimate_validate
+
+        return estimate_validate.from_args(args)
     if args.command == "search-bench":
         from advtest.commands import search_bench
 

@@ -140,3 +140,59 @@ def test_estimate_command_on_a_real_scenario(tmp_path, capsys):
     assert mc["method"] == "mc" and mc["estimate"]["interval_method"] == "wilson"
     assert len(mc["estimate"]["clopper_pearson"]) == 2
     assert mc["estimate"]["episodes"] == 16
+
+
+def test_estimate_validate_compares_seeds_with_a_pooled_mc_reference(tmp_path, capsys):
+    from advtest.commands.estimate_validate import validate_command
+
+    text = (REPO / "scenarios" / "adjacent_exit.yaml").read_text().replace(
+        "lateral: {uniform: [-1.0, 1.0]}", "lateral: {uniform: [0.7, 1.0]}").replace(
+        "distance: {uniform: [10, 16]}", "distance: {uniform: [10, 12]}")
+    path = tmp_path / "north.yaml"
+    path.write_text(text)
+    common = [str(path), "--victim", "scripted", "--adversary", "random"]
+    refs = []
+    for seed in (5, 6):
+        assert main(["estimate", *common, "--method", "mc", "--episodes", "12", "--seed",
+                     str(seed), "--out", str(tmp_path / f"mc{seed}")]) == 0
+        refs.append(tmp_path / f"mc{seed}" / "estimate.json")
+    capsys.readouterr()
+    mc = [json.loads(r.read_text())["estimate"] for r in refs]
+    out = tmp_path / "val"
+    assert main(["estimate-validate", *common, "--episodes", "24", "--seeds", "2",
+                 "--reference", *map(str, refs), "--out", str(out), "--no-progress"]) == 0
+    assert "covers MC" in capsys.readouterr().out
+    results = json.loads((out / "estimate.json").read_text())
+    ref = results["reference"]
+    assert ref["episodes"] == 24 and ref["failures"] == mc[0]["failures"] + mc[1]["failures"]
+    assert ref["probability"] == pytest.approx(ref["failures"] / 24)
+    assert [r["seed"] for r in ref["runs"]] == [5, 6]
+    assert len(results["provenance"]["reference_commands"]) == 2
+    assert [r["seed"] for r in results["per_seed"]] == [0, 1]
+    for row in results["per_seed"]:
+        lo, hi = row["interval"]
+        assert row["covers_mc"] == (lo <= ref["probability"] <= hi)
+        assert row["episodes"] == 24 and row["ce_episodes"] + row["final_episodes"] == 24
+    summary = results["across_seeds"]
+    assert summary["seeds"] == 2
+    assert summary["covering"] == sum(r["covers_mc"] for r in results["per_seed"])
+    assert "| seed |" in (out / "estimate.md").read_text()
+    # Guards: a reference of another victim, the same seed twice, an IS summary, no --out over
+    # tracked files.
+    with pytest.raises(ValueError, match="victim"):
+        validate_command(str(path), victim="victim", adversary="random", episodes=24, seeds=1,
+                         references=refs, out=tmp_path / "x", progress=False)
+    with pytest.raises(ValueError, match="appears twice"):
+        validate_command(str(path), victim="scripted", adversary="random", episodes=24,
+                         seeds=1, references=[refs[0], refs[0]], out=tmp_path / "x",
+                         progress=False)
+    assert main(["estimate", *common, "--episodes", "12", "--stages", "1",
+                 "--out", str(tmp_path / "is")]) == 0
+    with pytest.raises(ValueError, match="not a plain Monte Carlo"):
+        validate_command(str(path), victim="scripted", adversary="random", episodes=24,
+                         seeds=1, references=[tmp_path / "is" / "estimate.json"],
+                         out=tmp_path / "x", progress=False)
+    with pytest.raises(ValueError, match="does not write over files git tracks"):
+        validate_command(str(path), victim="scripted", adversary="random", episodes=24,
+                         seeds=1, references=refs, out=REPO / "reports" / "search",
+                         progress=False)
