@@ -195,10 +195,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("is", "mc"), default="is",
                    help="is: importance sampling with a cross-entropy proposal (default); "
                         "mc: plain Monte Carlo, the episodes of `advtest run`")
-    p.add_argument("--stages", type=_non_negative, default=3,
-                   help="cross-entropy stages before the final one (default 3)")
+    p.add_argument("--stages", type=_non_negative, default=None,
+                   help="cross-entropy stages before the final one (default 4)")
     p.add_argument("--defensive", type=float, default=0.1,
                    help="nominal share of the proposal; weights stay below 1/this (default 0.1)")
+    p.add_argument("--floor", type=float, default=None,
+                   help="each parameter's own nominal share in its proposal, in [0, 1) "
+                        "(default 0.3)")
     _add_trust_option(p)
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
@@ -405,10 +408,15 @@ def _dispatch(args: argparse.Namespace) -> int:
             print(f"advtest: --defensive must be in (0, 1], got {args.defensive}",
                   file=sys.stderr)
             return 1
+        if args.floor is not None and not 0.0 <= args.floor < 1.0:
+            print(f"advtest: --floor must be in [0, 1), got {args.floor}", file=sys.stderr)
+            return 1
+        given = {"stages": args.stages, "floor": args.floor}
+        settings = Settings(defensive=args.defensive,
+                            **{k: v for k, v in given.items() if v is not None})
         return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
                                 episodes=args.episodes, seed=args.seed, method=args.method,
-                                out=args.out, settings=Settings(stages=args.stages,
-                                                                defensive=args.defensive))
+                                out=args.out, settings=settings)
     if args.command == "estimate-validate":
         from advtest.commands import estimate_validate
 

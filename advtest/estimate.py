@@ -13,16 +13,22 @@ fault). Two methods:
   and the run seed (the adversary's random stream) are always drawn from the nominal law, so
   they cancel from the likelihood ratio. A share of the episodes (``ce_share``) is spent over
   ``stages`` CE stages: each plays a batch from the current proposal, then, over all the CE
-  episodes so far, takes as elite those scoring at least the ``1 - rho`` quantile of a failure
-  score (1 for a failure, below 1 for how nearly a success failed, see
-  :func:`failure_score`), or the failures alone once there are five, and refits the proposal
-  to the elite weighted by their likelihood ratios (Beta by weighted moments, categorical by
-  weighted frequencies, smoothed with the previous fit). The
-  remaining episodes are drawn from the *defensive mixture* ``q = lambda p + (1 - lambda) g``
-  of the nominal law ``p`` and the final proposal ``g``, so that every likelihood ratio
-  ``w = p / q`` is at most ``1 / lambda``; the estimate is the mean of ``w * failed`` over
-  these episodes only, unbiased for the nominal law, with a normal interval from its sample
-  standard deviation and Kish's effective sample size ``(sum w)^2 / sum w^2``.
+  episodes so far, takes as elite the failures once there is one (:data:`MIN_FAILURES`),
+  before that those scoring at least the ``1 - rho`` quantile of a near-miss score
+  (:func:`failure_score`), and refits the proposal to the elite weighted by their likelihood
+  ratios (Beta by weighted moments, categorical by weighted frequencies, smoothed with the
+  previous fit). The CE update is bounded: a Beta fit's ``a + b`` is at most
+  :data:`MAX_CONCENTRATION`, and every factor is itself a mixture ``floor * nominal + (1 -
+  floor) * fit`` (:data:`FLOOR`), so that a fit to the few failures of the first stages cannot
+  drop part of the support (a parked-car count, a slot) where failures it has not seen yet
+  would weigh up to ``1 / lambda``. The remaining episodes, fresh, are drawn from the
+  *defensive mixture* ``q = lambda p + (1 - lambda) g`` of the nominal law ``p`` and the final
+  proposal ``g``, so that every likelihood ratio ``w = p / q`` is at most ``1 / lambda``; the
+  estimate is the mean of ``w * failed`` over these episodes only, unbiased for the nominal
+  law, with a normal interval from its sample standard deviation, Kish's effective sample size
+  ``(sum w)^2 / sum w^2`` and the failures' own (:func:`weight_diagnostics`: a failure ESS of
+  a few means the estimate rests on a few heavy failures and its interval is not to be
+  trusted).
 
 The *variance-reduction figure* compares the episodes needed for a 10% relative error
 (standard error a tenth of ``p``): ``p (1 - p) / (0.01 p^2)`` for plain Monte Carlo and
@@ -51,11 +57,18 @@ from advtest.scenario.free import FreeParameter
 
 #: Largest run seed drawn for an episode (its adversary stream), as ``advtest falsify``.
 MAX_RUN_SEED = 1_000_000
-#: Beta proposals never concentrate beyond this ``a + b``. A CE fit to a few elite episodes
-#: collapses onto them and leaves parts of the failure region nearly unsampled, where the rare
-#: weights are large: on the synthetic test problem (x > 0.97 of a uniform, 600 episodes) a cap
-#: of 500 gave normal intervals covering p in 74% of 200 seeds, 100 in 93% and 50 in 96%.
-MAX_CONCENTRATION = 50.0
+#: Beta proposals never concentrate beyond this ``a + b``. A CE fit to a few dozen failures
+#: underestimates their spread and leaves the edges of the failure region nearly unsampled,
+#: where the rare weights are large (docs/search.md, "Rare-event estimation", has the runs that
+#: chose this cap, the floor and the stages).
+MAX_CONCENTRATION = 10.0
+#: Every factor's own nominal share (:attr:`Factor.floor`): no CE fit to a handful of failures
+#: thins a parameter value below this share of its nominal probability.
+FLOOR = 0.3
+#: CE stages before the final one, and the share of the episodes they spend.
+STAGES, CE_SHARE = 4, 0.5
+#: The elite are the failures alone from this many failures among the CE episodes on.
+MIN_FAILURES = 1
 
 
 # --------------------------------------------------------------------------- proposal
@@ -172,7 +185,7 @@ def likelihood_ratios(proposal: Proposal, x: np.ndarray) -> np.ndarray:
 
 
 def ce_level(scores: np.ndarray, rho: float, threshold: float = 1.0,
-             min_failures: int = 5) -> float:
+             min_failures: int = MIN_FAILURES) -> float:
     """The CE level: the ``1 - rho`` quantile of the scores, at most the failure threshold.
 
     Once at least ``min_failures`` scores reach the threshold the level is the threshold: the
@@ -332,9 +345,9 @@ Evaluate = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray]]
 
 
 def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, episodes: int,
-                           seed: int, stages: int = 3, ce_share: float = 0.5, rho: float = 0.1,
-                           defensive: float = 0.1, smoothing: float = 0.7,
-                           floor: float = 0.0, min_failures: int = 5,
+                           seed: int, stages: int = STAGES, ce_share: float = CE_SHARE,
+                           rho: float = 0.1, defensive: float = 0.1, smoothing: float = 0.7,
+                           floor: float = FLOOR, min_failures: int = MIN_FAILURES,
                            max_concentration: float = MAX_CONCENTRATION,
                            confidence: float = 0.95) -> CrossEntropyResult:
     """Adapt a proposal over ``stages`` CE stages, then estimate P(failure) by IS.
@@ -530,11 +543,11 @@ class Settings:
         max_concentration: Largest ``a + b`` of a Beta fit.
     """
 
-    stages: int = 3
-    ce_share: float = 0.5
+    stages: int = STAGES
+    ce_share: float = CE_SHARE
     defensive: float = 0.1
-    floor: float = 0.0
-    min_failures: int = 5
+    floor: float = FLOOR
+    min_failures: int = MIN_FAILURES
     max_concentration: float = MAX_CONCENTRATION
 
 

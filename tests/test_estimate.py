@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from advtest.cli import main
+from dataclasses import replace
+
 from advtest.estimate import (
     Proposal,
     ce_update,
@@ -35,6 +37,22 @@ def _synthetic(x, stage):
     return np.where(failed, 1.0, x[:, 0]), failed
 
 
+def test_a_factor_floor_keeps_the_support_and_the_weights_unbiased():
+    # A categorical fit that all but dropped a value: the floor keeps its share of the draws.
+    factors = nominal_factors(PARAMETERS)
+    dropped = (factors[0], replace(factors[1], probs=(0.998, 0.001, 0.001), floor=0.3))
+    proposal = Proposal(dropped, 0.1)
+    x = sample_proposal(proposal, np.random.default_rng(1), 30_000)
+    share = float(np.mean(x[:, 1] == 2.0))
+    expected = 0.1 / 3 + 0.9 * (0.3 / 3 + 0.7 * 0.001)
+    assert abs(share - expected) < 0.006
+    w = likelihood_ratios(proposal, x)
+    assert w[x[:, 1] == 2.0].max() <= 1 / (0.1 + 0.9 * 0.3) + 1e-9  # bounded by the floor
+    assert abs(w.mean() - 1.0) < 4 * w.std() / math.sqrt(len(w))
+    no_floor = Proposal((factors[0], replace(dropped[1], floor=0.0)), 0.1)
+    assert likelihood_ratios(no_floor, x)[x[:, 1] == 2.0].max() > 9  # near 1 / lambda
+
+
 def test_nominal_proposal_weights_are_one_and_adapted_weights_bounded():
     factors = nominal_factors(PARAMETERS)
     rng = np.random.default_rng(0)
@@ -51,7 +69,7 @@ def test_nominal_proposal_weights_are_one_and_adapted_weights_bounded():
     assert abs(w.mean() - 1.0) < 4 * w.std() / math.sqrt(len(w))
 
 
-def test_importance_sampling_covers_a_known_probability_with_5x_fewer_episodes():
+def test_importance_sampling_covers_a_known_probability_with_fewer_episodes():
     mc_needed = (1 - P_TRUE) / (0.01 * P_TRUE)  # about 3233
     for seed in range(5):
         result = cross_entropy_estimate(_synthetic, nominal_factors(PARAMETERS), episodes=600,
@@ -60,10 +78,14 @@ def test_importance_sampling_covers_a_known_probability_with_5x_fewer_episodes()
         lo, hi = estimate.interval
         assert lo <= P_TRUE <= hi, (seed, estimate)
         assert result.ce_episodes == 300 and estimate.episodes == 300
-        # 10% relative error, the CE stages' episodes counted, at least 5x cheaper.
-        assert 5 * (result.ce_episodes + estimate.episodes_for_10pct) <= mc_needed, estimate
+        # 10% relative error: the final stage at least 5x cheaper than plain MC, at least 3x
+        # with the CE stages' episodes counted (the bounded CE update, floor and concentration
+        # cap, gives up some of this one-corner toy's gain for robustness on real scenarios).
+        assert 3 * (result.ce_episodes + estimate.episodes_for_10pct) <= mc_needed, estimate
         assert estimate.variance_reduction > 5
-        assert result.stages[-1].proposal.factors[0].a > 5  # adapted toward x near 1
+        final = result.stages[-1].proposal.factors[0]
+        assert 5 < final.a <= 10  # toward x near 1, concentration capped
+        assert final.floor == 0.3
 
 
 def test_importance_sampling_is_unbiased_and_deterministic():
@@ -196,3 +218,13 @@ def test_estimate_validate_compares_seeds_with_a_pooled_mc_reference(tmp_path, c
         validate_command(str(path), victim="scripted", adversary="random", episodes=24,
                          seeds=1, references=refs, out=REPO / "reports" / "search",
                          progress=False)
+
+
+def test_estimate_help_states_the_current_defaults():
+    from advtest.cli import build_parser
+    from advtest.estimate import FLOOR, STAGES
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    text = sub.choices["estimate"].format_help()
+    assert f"(default {STAGES})" in text and f"(default {FLOOR})" in text
