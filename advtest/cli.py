@@ -202,6 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--floor", type=float, default=None,
                    help="each parameter's own nominal share in its proposal, in [0, 1) "
                         "(default 0.3)")
+    p.add_argument("--near-miss", action="store_true",
+                   help="before the first failure, adapt toward the episodes that nearly fail "
+                        "(default: stay nominal until a failure is found)")
     _add_trust_option(p)
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
@@ -412,7 +415,7 @@ def _dispatch(args: argparse.Namespace) -> int:
             print(f"advtest: --floor must be in [0, 1), got {args.floor}", file=sys.stderr)
             return 1
         given = {"stages": args.stages, "floor": args.floor}
-        settings = Settings(defensive=args.defensive,
+        settings = Settings(defensive=args.defensive, near_miss=args.near_miss,
                             **{k: v for k, v in given.items() if v is not None})
         return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
                                 episodes=args.episodes, seed=args.seed, method=args.method,

@@ -13,9 +13,9 @@ fault). Two methods:
   and the run seed (the adversary's random stream) are always drawn from the nominal law, so
   they cancel from the likelihood ratio. A share of the episodes (``ce_share``) is spent over
   ``stages`` CE stages: each plays a batch from the current proposal, then, over all the CE
-  episodes so far, takes as elite the failures once there is one (:data:`MIN_FAILURES`),
-  before that those scoring at least the ``1 - rho`` quantile of a near-miss score
-  (:func:`failure_score`), and refits the proposal to the elite weighted by their likelihood
+  episodes so far, takes as elite the failures once there is one (:data:`MIN_FAILURES`;
+  before that the proposal stays nominal, or, with ``near_miss``, the elite are those scoring
+  at least the ``1 - rho`` quantile of a near-miss score, :func:`failure_score`), and refits the proposal to the elite weighted by their likelihood
   ratios (Beta by weighted moments, categorical by weighted frequencies, smoothed with the
   previous fit). The CE update is bounded: a Beta fit's ``a + b`` is at most
   :data:`MAX_CONCENTRATION`, and every factor is itself a mixture ``floor * nominal + (1 -
@@ -69,6 +69,11 @@ FLOOR = 0.3
 STAGES, CE_SHARE = 4, 0.5
 #: The elite are the failures alone from this many failures among the CE episodes on.
 MIN_FAILURES = 1
+#: Whether the CE stages follow the near-miss score before they have found a failure. Off: on
+#: family/narrow_aisle the near misses (slow or sloppy parks) lie away from the collisions,
+#: and a run whose first CE stages found no failure followed them out of the failure region
+#: (docs/search.md). Without it a stage with no failure yet leaves the proposal nominal.
+NEAR_MISS = False
 
 
 # --------------------------------------------------------------------------- proposal
@@ -349,6 +354,7 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
                            rho: float = 0.1, defensive: float = 0.1, smoothing: float = 0.7,
                            floor: float = FLOOR, min_failures: int = MIN_FAILURES,
                            max_concentration: float = MAX_CONCENTRATION,
+                           near_miss: bool = NEAR_MISS,
                            confidence: float = 0.95) -> CrossEntropyResult:
     """Adapt a proposal over ``stages`` CE stages, then estimate P(failure) by IS.
 
@@ -367,6 +373,9 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
         min_failures: Failures among the CE episodes from which the elite are the failures
             alone (:func:`ce_level`).
         max_concentration: Largest ``a + b`` of a Beta factor's fit.
+        near_miss: Before the first failures, fit to the episodes with the highest near-miss
+            scores (the ``1 - rho`` quantile); without it the proposal stays as it is until
+            the CE stages have found ``min_failures`` failures.
         confidence: Of the interval.
 
     Raises:
@@ -392,7 +401,8 @@ def cross_entropy_estimate(evaluate: Evaluate, factors: Sequence[Factor], *, epi
             pooled_x = np.concatenate([s.x for s in history])
             pooled_w = np.concatenate([s.weights for s in history])
             pooled_scores = np.concatenate([s.scores for s in history])
-            stage.level = ce_level(pooled_scores, rho, min_failures=min_failures)
+            stage.level = (ce_level(pooled_scores, rho, min_failures=min_failures) if near_miss
+                           else 1.0)
             proposal = ce_update(proposal, pooled_x, pooled_w, pooled_scores >= stage.level,
                                  smoothing=smoothing, max_concentration=max_concentration)
     final = history[-1]
@@ -541,6 +551,7 @@ class Settings:
         floor: Every factor's own nominal share.
         min_failures: CE failures from which the elite are the failures alone.
         max_concentration: Largest ``a + b`` of a Beta fit.
+        near_miss: Follow the near-miss score until the first failures.
     """
 
     stages: int = STAGES
@@ -549,6 +560,7 @@ class Settings:
     floor: float = FLOOR
     min_failures: int = MIN_FAILURES
     max_concentration: float = MAX_CONCENTRATION
+    near_miss: bool = NEAR_MISS
 
 
 def importance_run(spec: Any, *, victim: str, adversary: str, episodes: int, seed: int,
@@ -568,7 +580,8 @@ def importance_run(spec: Any, *, victim: str, adversary: str, episodes: int, see
         evaluator, nominal_factors(parameters), episodes=episodes, seed=seed,
         stages=settings.stages, ce_share=settings.ce_share, defensive=settings.defensive,
         floor=settings.floor, min_failures=settings.min_failures,
-        max_concentration=settings.max_concentration, confidence=confidence)
+        max_concentration=settings.max_concentration, near_miss=settings.near_miss,
+        confidence=confidence)
     rows = evaluator.episodes
     weights = np.concatenate([s.weights for s in result.stages])
     for row, weight in zip(rows, weights.tolist(), strict=True):

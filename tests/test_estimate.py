@@ -228,3 +228,16 @@ def test_estimate_help_states_the_current_defaults():
     sub = next(a for a in parser._actions if a.dest == "command")
     text = sub.choices["estimate"].format_help()
     assert f"(default {STAGES})" in text and f"(default {FLOOR})" in text
+
+
+def test_without_near_miss_the_proposal_waits_for_a_failure():
+    def never(x, stage):  # no failure; a success scores x
+        return x[:, 0] * 0.9, np.zeros(len(x), bool)
+
+    factors = nominal_factors(PARAMETERS)
+    quiet = cross_entropy_estimate(never, factors, episodes=200, seed=0)
+    assert all(s.proposal.factors[0].a == 1.0 and s.proposal.factors[0].b == 1.0
+               for s in quiet.stages)
+    assert quiet.estimate.probability == 0.0
+    guided = cross_entropy_estimate(never, factors, episodes=200, seed=0, near_miss=True)
+    assert guided.final.proposal.factors[0].a > 1.5  # toward the high near-miss scores
