@@ -13,22 +13,21 @@ fault). Two methods:
   and the run seed (the adversary's random stream) are always drawn from the nominal law, so
   they cancel from the likelihood ratio. A share of the episodes (``ce_share``) is spent over
   ``stages`` CE stages: each plays a batch from the current proposal, then, over all the CE
-  episodes so far, takes as elite the failures once there is one (:data:`MIN_FAILURES`;
-  before that the proposal stays nominal, or, with ``near_miss``, the elite are those scoring
-  at least the ``1 - rho`` quantile of a near-miss score, :func:`failure_score`), and refits the proposal to the elite weighted by their likelihood
-  ratios (Beta by weighted moments, categorical by weighted frequencies, smoothed with the
-  previous fit). The CE update is bounded: a Beta fit's ``a + b`` is at most
-  :data:`MAX_CONCENTRATION`, and every factor is itself a mixture ``floor * nominal + (1 -
-  floor) * fit`` (:data:`FLOOR`), so that a fit to the few failures of the first stages cannot
-  drop part of the support (a parked-car count, a slot) where failures it has not seen yet
-  would weigh up to ``1 / lambda``. The remaining episodes, fresh, are drawn from the
+  episodes so far, takes as elite the failures once there is one (:data:`MIN_FAILURES`; before
+  that the proposal stays nominal, or, with ``near_miss``, the elite are those scoring at least
+  the ``1 - rho`` quantile of a near-miss score, :func:`failure_score`), and refits the proposal
+  to the elite weighted by their likelihood ratios (Beta by weighted moments, categorical by
+  weighted frequencies, smoothed with the previous fit). The CE update is bounded: a Beta fit's
+  ``a + b`` is at most :data:`MAX_CONCENTRATION`, and every factor is itself a mixture ``floor *
+  nominal + (1 - floor) * fit`` (:data:`FLOOR`), so that a fit to the few failures of the first
+  stages cannot drop part of the support (a parked-car count, a slot) where failures it has not
+  seen yet would weigh up to ``1 / lambda``. The remaining episodes, fresh, are drawn from the
   *defensive mixture* ``q = lambda p + (1 - lambda) g`` of the nominal law ``p`` and the final
   proposal ``g``, so that every likelihood ratio ``w = p / q`` is at most ``1 / lambda``; the
-  estimate is the mean of ``w * failed`` over these episodes only, unbiased for the nominal
-  law, with a normal interval from its sample standard deviation, Kish's effective sample size
-  ``(sum w)^2 / sum w^2`` and the failures' own (:func:`weight_diagnostics`: a failure ESS of
-  a few means the estimate rests on a few heavy failures and its interval is not to be
-  trusted).
+  estimate is the mean of ``w * failed`` over these episodes only, unbiased for the nominal law,
+  with a normal interval from its sample standard deviation, Kish's effective sample size ``(sum
+  w)^2 / sum w^2`` and the failures' own (:func:`weight_diagnostics`: a failure ESS of a few
+  means the estimate rests on a few heavy failures and its interval is not to be trusted).
 
 The *variance-reduction figure* compares the episodes needed for a 10% relative error
 (standard error a tenth of ``p``): ``p (1 - p) / (0.01 p^2)`` for plain Monte Carlo and

@@ -19,7 +19,7 @@ Usage (the settings as JSON, the keywords of ``advtest.estimate.cross_entropy_es
 
     python benchmarks/estimate_settings.py scenarios/family/narrow_aisle.yaml \\
         --nominal runs/val/nom0 --episodes-from runs/val/nom0 runs/val/base_* \\
-        --settings '{"main": {"floor": 0.0, "min_failures": 5, "max_concentration": 50, "stages": 3}, "now": {}}' \\
+        --settings '{"defaults": {}, "no floor": {"floor": 0.0}}' \\
         --seeds 120 --budget 1000
 """
 

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from advtest.cli import main
-from dataclasses import replace
-
 from advtest.estimate import (
     Proposal,
     ce_update,

@@ -145,7 +145,8 @@ def markdown(results: dict[str, Any]) -> str:
     if summ.get("sd") is not None:
         evr = summ.get("empirical_variance_reduction")
         lines.append(f"Across seeds: mean {100 * summ['mean']:.3f}%, standard deviation "
-                     f"{100 * summ['sd']:.3f}% against plain MC's {100 * summ['mc_sd_same_episodes']:.3f}% "
+                     f"{100 * summ['sd']:.3f}% against plain MC's "
+                     f"{100 * summ['mc_sd_same_episodes']:.3f}% "
                      f"on as many episodes: empirical variance reduction "
                      f"{'–' if evr is None else f'x{evr:.1f}'} (CE episodes counted).")
     lines += ["", "Regenerate: `" + results["provenance"]["command"] + "`", ""]
@@ -153,7 +154,7 @@ def markdown(results: dict[str, Any]) -> str:
 
 
 def validate_command(scenario: str, *, victim: str, adversary: str, episodes: int, seeds: int,
-                     references: list[Path], settings: Settings = Settings(),
+                     references: list[Path], settings: Settings | None = None,
                      out: Path | None = None, publish: bool = False,
                      progress: bool = True) -> dict[str, Any]:
     """Run the validation; write estimate.json and estimate.md.
@@ -165,6 +166,7 @@ def validate_command(scenario: str, *, victim: str, adversary: str, episodes: in
     from advtest.paths import resolve_scenario
     from advtest.scenario.loader import load_scenario
 
+    settings = settings or Settings()
     path = resolve_scenario(scenario)
     spec = load_scenario(path)
     reference = load_reference(references, scenario_sha256=spec.sha256, victim=victim,
