@@ -201,16 +201,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("is", "mc"), default="is",
                    help="is: importance sampling with a cross-entropy proposal (default); "
                         "mc: plain Monte Carlo, the episodes of `advtest run`")
-    p.add_argument("--stages", type=_non_negative, default=3,
-                   help="cross-entropy stages before the final one (default 3)")
+    p.add_argument("--stages", type=_non_negative, default=None,
+                   help="cross-entropy stages before the final one (default 4)")
     p.add_argument("--defensive", type=float, default=0.1,
                    help="nominal share of the proposal; weights stay below 1/this (default 0.1)")
+    p.add_argument("--floor", type=float, default=None,
+                   help="each parameter's own nominal share in its proposal, in [0, 1) "
+                        "(default 0.3)")
+    p.add_argument("--near-miss", action="store_true",
+                   help="before the first failure, adapt toward the episodes that nearly fail "
+                        "(default: stay nominal until a failure is found)")
     _add_trust_option(p)
     p.add_argument("--out", type=Path, default=Path("runs/estimate"))
 
+    p = sub.add_parser("estimate-validate", help="check advtest estimate's importance sampling "
+                                                 "against a plain Monte Carlo reference")
+    p.add_argument("scenario", help="scenario file or shipped stem")
+    p.add_argument("--victim", default="victim", help="victim kind or .zip (default shipped)")
+    p.add_argument("--adversary", default="none", help="none, random, zero-sum, safe or a .zip")
+    p.add_argument("--episodes", type=_positive, default=1000,
+                   help="episodes per importance-sampling seed, CE stages included "
+                        "(default 1000)")
+    p.add_argument("--seeds", type=_positive, default=8, help="seeds 0..R-1 (default 8)")
+    p.add_argument("--reference", type=Path, nargs="+", required=True,
+                   help="estimate.json files of `advtest estimate SCENARIO --method mc` runs "
+                        "(distinct seeds), pooled into the plain-MC reference")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default runs/estimate-validate; not with --publish)")
+    p.add_argument("--publish", action="store_true",
+                   help="write reports/search/estimate.json and .md (needs a clean git tree)")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    _add_trust_option(p)
+
     p = sub.add_parser("search-bench", help="compare corner-case search methods (random, "
-                                            "falsify, CMA-ES, cross-entropy, learned "
-                                            "adversaries) on one scenario and budget")
+                                            "falsify, CMA-ES, cross-entropy, VerifAI, "
+                                            "learned adversaries) on one scenario and budget")
     p.add_argument("scenario", nargs="?", default="adjacent_exit",
                    help="scenario file or shipped stem (default adjacent_exit)")
     p.add_argument("--victim", default=DEFAULT_VICTIM,
@@ -221,8 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated episodes per method and seed (default 300)")
     p.add_argument("--seeds", type=_positive, default=3, help="seeds 0..R-1 (default 3)")
     p.add_argument("--methods", default=None,
-                   help="comma list of random, falsify, cma-es, cross-entropy, zero-sum, safe "
-                        "(default all)")
+                   help="comma list of random, falsify, cma-es, cross-entropy, verifai-halton, "
+                        "verifai-ce, verifai-sa, verifai-bo, zero-sum, safe (default all but "
+                        "verifai-bo)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default runs/search; not with --publish)")
     p.add_argument("--publish", action="store_true",
@@ -389,15 +415,25 @@ def _dispatch(args: argparse.Namespace) -> int:
                                max_examples=args.max_examples, seed=args.seed, out=args.out,
                                fail_on_found=args.fail_on_found)
     if args.command == "estimate":
-        from advtest.estimate import estimate_command
+        from advtest.estimate import Settings, estimate_command
 
         if not 0.0 < args.defensive <= 1.0:
             print(f"advtest: --defensive must be in (0, 1], got {args.defensive}",
                   file=sys.stderr)
             return 1
+        if args.floor is not None and not 0.0 <= args.floor < 1.0:
+            print(f"advtest: --floor must be in [0, 1), got {args.floor}", file=sys.stderr)
+            return 1
+        given = {"stages": args.stages, "floor": args.floor}
+        settings = Settings(defensive=args.defensive, near_miss=args.near_miss,
+                            **{k: v for k, v in given.items() if v is not None})
         return estimate_command(args.scenario, victim=args.victim, adversary=args.adversary,
                                 episodes=args.episodes, seed=args.seed, method=args.method,
-                                out=args.out, stages=args.stages, defensive=args.defensive)
+                                out=args.out, settings=settings)
+    if args.command == "estimate-validate":
+        from advtest.commands import estimate_validate
+
+        return estimate_validate.from_args(args)
     if args.command == "search-bench":
         from advtest.commands import search_bench
 
