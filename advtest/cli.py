@@ -101,6 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(p, episodes=1000, out="runs/study")
     p.add_argument("--notes", type=Path, default=None,
                    help="markdown discussion to include in the report")
+    p.add_argument("--publish-to", type=Path, default=None, metavar="DIR",
+                   help="write the committed DIR under reports/ (not reports/study, which "
+                        "`advtest publish` writes) from a clean git tree, recording its "
+                        "commit: a study of another victim, e.g. reports/highway/study")
 
     p = sub.add_parser("publish", help="the study into the committed reports/study, with "
                                        "docs/study_notes.md (needs a clean git tree)")
@@ -119,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default runs/family; not with --publish)")
     p.add_argument("--publish", action="store_true",
                    help="write the committed reports/family (needs a clean git tree)")
+    p.add_argument("--publish-to", type=Path, default=None, metavar="DIR",
+                   help="write the committed DIR under reports/ instead (needs a clean git "
+                        "tree), e.g. reports/highway/family")
+    p.add_argument("--member", action="append", default=None, metavar="STEM",
+                   help="play only this member of --family (repeat for several)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_trust_option(p)

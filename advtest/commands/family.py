@@ -5,9 +5,12 @@ The victim issue's table: for each victim and each scenario of the family folder
 braking (none of the family's members has one), exactly as ``advtest run MEMBER --victim V``
 would, into ``OUT/<victim>/<member>/``. ``OUT/results.json`` holds one condition per
 (victim, member), named ``<member>`` for the first victim and ``<member> [<victim>]`` for the
-others; ``report.md``/``report.html`` are the usual reports over them. ``--publish`` writes the
-committed ``reports/family`` from a clean checkout (the README's table is generated from it by
-``python -m advtest.report.readme``), like ``advtest publish`` does for the study.
+others; ``report.md``/``report.html`` are the usual reports over them. ``--member STEM``
+(repeatable) plays only those members of the folder. ``--publish`` writes the committed
+``reports/family`` from a clean checkout (the README's table is generated from it by
+``python -m advtest.report.readme``), like ``advtest publish`` does for the study;
+``--publish-to DIR`` writes another committed folder under ``reports/`` the same way (e.g.
+``reports/highway/family`` for a bridged highway-env policy).
 """
 
 from __future__ import annotations
@@ -27,6 +30,44 @@ from advtest.report.build import write_reports
 FAMILY = Path("scenarios/family")
 PUBLISHED_FAMILY = Path("reports/family")
 SCRATCH_FAMILY = Path("runs/family")
+
+
+def publish_target(folder: Path, *, reserved: tuple[Path, ...] = ()) -> Path:
+    """``folder`` checked as a ``--publish-to`` target: a folder under the checkout's ``reports/``.
+
+    Returns it relative to the checkout. ``reserved`` folders belong to another command
+    (``reports/study`` is ``advtest publish``'s).
+
+    Raises:
+        ValueError: ``folder`` is outside ``reports/``, is ``reports/`` itself, or is reserved.
+    """
+    reports = (REPO_ROOT / "reports").resolve()
+    target = (folder if folder.is_absolute() else Path.cwd() / folder).resolve()
+    if target == reports or reports not in target.parents:
+        raise ValueError(f"--publish-to must name a folder under {reports} (a committed "
+                         f"report), got {folder}")
+    relative = target.relative_to(REPO_ROOT.resolve())
+    for other in reserved:
+        if relative == other or other in relative.parents:
+            raise ValueError(f"--publish-to {folder}: {other} is written by another command")
+    return relative
+
+
+def select_members(family: Path, members: list[str] | None) -> list[Path]:
+    """The scenario files of ``family``, only those whose stems are in ``members`` if given.
+
+    Raises:
+        ValueError: the folder holds no scenario, or a named member is not in it.
+    """
+    files = scenario_files(family)
+    if not members:
+        return files
+    stems = {path.stem: path for path in files}
+    unknown = [m for m in members if m not in stems]
+    if unknown:
+        raise ValueError(f"{family} has no member {', '.join(map(repr, unknown))}; its "
+                         f"members: {', '.join(stems)}")
+    return [stems[m] for m in sorted(set(members))]
 
 
 def output_folder(command: str, *, publish: bool, out: Path | None, published: Path,
@@ -55,32 +96,49 @@ def output_folder(command: str, *, publish: bool, out: Path | None, published: P
     return out, commit
 
 
+def victim_folder(victim: str) -> str:
+    """The sub-folder of a victim's runs: its file stem, or ``module.factory`` for an import path.
+
+    (``Path("pkg.mod:make").stem`` would be ``pkg``: the import path keeps its own name.)
+    """
+    if ":" in victim and not victim.endswith((".zip", ".onnx")):
+        return victim.replace(":", ".")
+    return Path(victim).stem
+
+
 def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, seed: int,
                    workers: int, backend: str, out: Path | None, resume: bool,
                    address: str | None, progress: bool = True,
-                   publish: bool = False) -> dict[str, Any]:
+                   publish: bool = False, published: Path = PUBLISHED_FAMILY,
+                   members: list[str] | None = None) -> dict[str, Any]:
     """Play every victim on every member; write results.json and the reports into ``out``.
 
+    ``publish`` writes ``published`` (relative to the checkout) instead of ``out``;
+    ``members`` (stems) plays only those members of ``family``.
+
     Raises:
-        ValueError: no member, no victim, or ``out`` holds tracked files without ``publish``.
+        ValueError: no member, an unknown member, no victim, or ``out`` holds tracked files
+            without ``publish``.
         DirtyTreeError: ``publish`` from a checkout with uncommitted changes.
     """
     if not victims:
         raise ValueError("advtest family needs at least one --victim")
-    members = scenario_files(family)
+    files = select_members(family, members)
     extra: dict[str, Any] = {"backend": backend, "workers": workers,
                              "family": str(family), "victims": list(victims)}
+    if members:
+        extra["members"] = [path.stem for path in files]
     out, commit = output_folder("advtest family", publish=publish, out=out,
-                                published=PUBLISHED_FAMILY, scratch=SCRATCH_FAMILY)
+                                published=published, scratch=SCRATCH_FAMILY)
     if commit is not None:
         extra["git_commit"] = commit
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
     for k, victim in enumerate(victims):
-        for path in members:
+        for path in files:
             name = family_condition(path.stem, victim, k == 0)
             spec = RunSpec(str(path), victim, "none", episodes, seed)
-            outcome = execute(spec, out / Path(victim).stem / path.stem, workers=workers,
+            outcome = execute(spec, out / victim_folder(victim) / path.stem, workers=workers,
                               backend=backend, resume=resume, address=address,
                               progress=progress, label=name)
             conditions[name] = condition_entry(outcome)
@@ -93,14 +151,20 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
 
 
 def from_args(args: argparse.Namespace) -> int:
-    """``advtest family [--victim V ...] [--publish]``."""
+    """``advtest family [--victim V ...] [--member M ...] [--publish | --publish-to DIR]``."""
+    publish_to = getattr(args, "publish_to", None)
     if args.publish and args.out is not None:
         raise ValueError("--publish writes reports/family: drop --out")
+    if publish_to is not None and (args.out is not None or args.publish):
+        raise ValueError("--publish-to writes its folder: drop --out and --publish")
+    published = (publish_target(publish_to, reserved=(Path("reports/study"),))
+                 if publish_to is not None else PUBLISHED_FAMILY)
+    publish = args.publish or publish_to is not None
     results = family_command(
         victims=args.victim or ["victim"], family=args.family, episodes=args.episodes,
         seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
         out=args.out, resume=args.resume, address=args.address,
-        progress=not args.no_progress, publish=args.publish)
-    print_summary(results, REPO_ROOT / PUBLISHED_FAMILY if args.publish
-                  else args.out or SCRATCH_FAMILY)
+        progress=not args.no_progress, publish=publish, published=published,
+        members=getattr(args, "member", None))
+    print_summary(results, REPO_ROOT / published if publish else args.out or SCRATCH_FAMILY)
     return 0

@@ -4,6 +4,8 @@
 that holds files git tracks, so that it never rewrites the committed report. ``advtest publish``
 is the one step that writes the committed ``reports/study``: it refuses a checkout with
 uncommitted changes, includes ``docs/study_notes.md`` and records the clean commit.
+``advtest study --victim V --publish-to reports/DIR`` does the same for another victim's study
+(another committed folder under ``reports/``, never ``reports/study``).
 """
 
 from __future__ import annotations
@@ -238,15 +240,25 @@ def study_from_args(args: argparse.Namespace) -> int:
     """``advtest study ...``: 1 when the victim policy is missing."""
     if args.notes is not None:
         check_regular(args.notes)  # a FIFO would block the study's end; OSError: 1 line
-    with out_lock(args.out):
+    out, publish, extra = args.out, False, None
+    publish_to = getattr(args, "publish_to", None)
+    if publish_to is not None:
+        from advtest.commands.family import publish_target
+
+        if args.out != SCRATCH_STUDY:
+            raise ValueError("--publish-to writes its folder: drop --out")
+        out = REPO_ROOT / publish_target(publish_to, reserved=(PUBLISHED_STUDY,))
+        commit = clean_commit("advtest study --publish-to", REPO_ROOT)
+        publish, extra = True, {"git_commit": commit}
+    with out_lock(out):
         results = study_command(
             victim=args.victim, episodes=args.episodes, seed=args.seed,
-            workers=args.workers or default_workers(), backend=args.backend, out=args.out,
+            workers=args.workers or default_workers(), backend=args.backend, out=out,
             resume=args.resume, address=args.address, progress=not args.no_progress,
-            notes=args.notes)
+            notes=args.notes, publish=publish, extra_provenance=extra)
     if results is None:
         return 1
-    print_summary(results, args.out)
+    print_summary(results, out)
     return 0
 
 
