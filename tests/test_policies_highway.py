@@ -155,6 +155,47 @@ def test_her_sac_zip_loads_from_weights_and_acts_like_sb3(her_sac_zip, monkeypat
                                atol=1e-5)
 
 
+def test_the_zip_is_part_of_the_victims_identity(her_sac_zip, tmp_path: Path,
+                                                 monkeypatch) -> None:
+    """Two zips run by the same bridge are two victims (victim_sha256 differs)."""
+    from advtest.agents.policies import load_policy, sha256_of
+    from advtest.bridges.highway import make_policy
+    from advtest.envs.parking import victim_observation_space
+
+    path, model = her_sac_zip
+    other = tmp_path / "other.zip"
+    model.policy.actor.mu.bias.data += 0.1
+    model.save(str(other))
+    model.policy.actor.mu.bias.data -= 0.1
+    assert make_policy(path).content_sha256 == sha256_of(path)
+    shas = []
+    for zip_path in (path, other, path):
+        monkeypatch.setenv("ADVTEST_HIGHWAY_POLICY", str(zip_path))
+        shas.append(load_policy("advtest.bridges.highway:make_policy",
+                                victim_observation_space(), action_space()).sha256)
+    assert shas[0] != shas[1] and shas[0] == shas[2]
+
+
+def test_a_zip_under_the_shipped_name_must_match_the_manifest(her_sac_zip, tmp_path: Path,
+                                                              monkeypatch) -> None:
+    import shutil
+
+    import yaml
+
+    from advtest import paths
+
+    path, _ = her_sac_zip
+    shipped = tmp_path / "policies"
+    shipped.mkdir()
+    shutil.copy(path, shipped / "highway_her_sac.zip")
+    (shipped / "MANIFEST.yaml").write_text(yaml.safe_dump(
+        {"policies": {"highway_her_sac.zip": {"sha256": "0" * 64}}}), encoding="utf-8")
+    monkeypatch.setattr(paths, "policies_dir", lambda: shipped)
+    monkeypatch.setattr("advtest.agents.policies.policies_dir", lambda: shipped)
+    with pytest.raises(PolicyError, match="does not match MANIFEST.yaml"):
+        load_highway_zip(shipped / "highway_her_sac.zip")
+
+
 def test_non_goal_zips_are_refused(tmp_path: Path) -> None:
     from stable_baselines3 import PPO
 

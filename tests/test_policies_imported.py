@@ -76,6 +76,18 @@ def broken_factory():
 
 not_a_policy = 42
 parker = ScriptedParker()
+
+
+def weights_a():
+    p = ScriptedParker()
+    p.content_sha256 = "a" * 64
+    return p
+
+
+def weights_b():
+    p = ScriptedParker()
+    p.content_sha256 = "b" * 64
+    return p
 '''
 
 
@@ -96,6 +108,15 @@ def test_factory_object_and_space_aware_factory_load(module: str) -> None:
         assert loaded.label == f"{module}:{attribute}" and loaded.sha256 is not None
         if attribute != "make_with_spaces":
             assert isinstance(loaded.predictor, ScriptedParker)
+
+
+def test_declared_content_sha256_is_part_of_the_identity(module: str) -> None:
+    """Same code, other weights: another victim_sha256 (records, reports, the attack cache)."""
+    shas = {a: load_policy(f"{module}:{a}", victim_observation_space(), action_space()).sha256
+            for a in ("make_parker", "weights_a", "weights_b")}
+    assert len(set(shas.values())) == 3
+    again = load_policy(f"{module}:weights_a", victim_observation_space(), action_space())
+    assert again.sha256 == shas["weights_a"]
 
 
 BAD = {

@@ -131,4 +131,11 @@ def load_imported(spec: str, observation_space: Any, action_space: Any) -> Loade
     probe(spec, predictor, observation_space, action_space)
     module_name = spec.partition(":")[0]
     module = sys.modules.get(module_name)
-    return LoadedPolicy(predictor, spec, None, _source_sha256(module or predictor))
+    sha = _source_sha256(module or predictor)
+    # A policy whose behaviour lives in data (weights it loaded) declares that data's sha256 as
+    # ``content_sha256``; the identity is then both, so records, reports and the attack cache
+    # tell two weight files run by the same code apart.
+    content = getattr(predictor, "content_sha256", None)
+    if isinstance(content, str) and content:
+        sha = hashlib.sha256(f"{sha}:{content}".encode()).hexdigest()
+    return LoadedPolicy(predictor, spec, None, sha)

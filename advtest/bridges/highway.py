@@ -43,6 +43,8 @@ from advtest.agents.policies import (
     _zip_members,
     algorithm_of,
     read_policy_file,
+    sha256_of,
+    verify_shipped,
     zip_metadata,
 )
 from advtest.envs.core import N_FRAMES, POSITION_SCALE_M, VICTIM_FRAME
@@ -94,6 +96,8 @@ class KinematicsGoalBridge:
                  action_high: np.ndarray | None = None) -> None:
         d = _vehicle_defaults()
         self.policy = policy
+        #: sha256 of the weights file behind ``policy`` (set by ``make_policy``).
+        self.content_sha256: str | None = None
         self.goal = goal
         self.max_speed = max_speed or d["max_speed"]
         self.max_steer_rad = max_steer_rad or d["max_steer_rad"]
@@ -183,7 +187,9 @@ def load_highway_zip(path: Path) -> DictMlpActor:
     import torch.nn as nn
 
     label = str(path)
-    archive = _zip_members(read_policy_file(path), label)
+    data = read_policy_file(path)
+    verify_shipped(path, data)  # policies/highway_her_sac.zip must match its manifest sha256
+    archive = _zip_members(data, label)
     meta = zip_metadata(archive, label)
     algorithm, _ = algorithm_of(meta)
     space = meta.get("observation_space") or {}
@@ -231,4 +237,8 @@ def make_policy(path: str | os.PathLike[str] | None = None) -> KinematicsGoalBri
     if not chosen:
         raise PolicyError(f"set {POLICY_ENV} to the highway-env policy zip to bridge "
                           f"(e.g. {POLICY_ENV}=her_sac.zip)")
-    return KinematicsGoalBridge(load_highway_zip(Path(chosen)))
+    bridge = KinematicsGoalBridge(load_highway_zip(Path(chosen)))
+    # The zip's content is part of the victim's identity (records' victim_sha256, the attack
+    # cache): see advtest.agents.imported.load_imported.
+    bridge.content_sha256 = sha256_of(Path(chosen))
+    return bridge
