@@ -256,3 +256,18 @@ def test_pytest_gate_with_the_bridged_highway_policy(her_sac_zip, pytester: pyte
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*advtest gate success_rate>=0.9 violated*",
                                  "*victim advtest.bridges.highway:make_policy*"])
+
+
+def test_curvature_steering_follows_highway_envs_turning_circle() -> None:
+    """``curvature``: advtest's car (wheelbase 2.7 m) turns on highway-env's circle."""
+    bridge = KinematicsGoalBridge(None, steering="curvature")
+    obs = np.stack([_frame(0, 0, 0, 0)] * 3)
+    steer = bridge.controls(np.array([[0, 1.0], [0, -0.5], [0, 0.0]]), obs)[:, 2]
+    for command, got in zip((1.0, -0.5, 0.0), steer):
+        angle = command * math.radians(45)
+        beta = math.atan(math.tan(angle) / 2)
+        highway_curvature = math.sin(beta) / 2.5  # 5 m car, half its length
+        assert math.tan(got * math.radians(35)) / 2.7 == pytest.approx(highway_curvature)
+    assert abs(steer[0]) < 1  # highway-env's full lock is within advtest's 35 deg
+    with pytest.raises(PolicyError, match="unknown highway-env steering map 'nope'"):
+        KinematicsGoalBridge(None, steering="nope")

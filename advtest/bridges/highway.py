@@ -64,6 +64,11 @@ GOAL = (2.0, 14.0, math.pi / 2)
 STOPPED_M_S = 0.05
 #: Environment variable naming the zip ``make_policy`` loads.
 POLICY_ENV = "ADVTEST_HIGHWAY_POLICY"
+#: Environment variable choosing the steering map (``angle``, the default, or ``curvature``).
+STEERING_ENV = "ADVTEST_HIGHWAY_STEERING"
+STEERING_MODES = ("angle", "curvature")
+#: highway-env's car length (m), which is also its bicycle model's wheelbase.
+HIGHWAY_LENGTH_M = 5.0
 #: Dict keys in the order SB3's CombinedExtractor concatenates them (gymnasium sorts them).
 KEYS = ("achieved_goal", "desired_goal", "observation")
 
@@ -71,6 +76,7 @@ KEYS = ("achieved_goal", "desired_goal", "observation")
 def _vehicle_defaults() -> dict[str, float]:
     v = VehicleSpec()
     return {"max_speed": v.max_speed, "max_steer_rad": math.radians(v.max_steer),
+            "wheelbase": v.wheelbase,
             "max_accel": v.max_accel, "max_brake": v.max_brake}
 
 
@@ -87,14 +93,25 @@ class KinematicsGoalBridge:
         max_brake: The victim's ``vehicle.max_brake`` (m/s^2).
         action_low: Lower bounds of advtest's action box (default: the env's).
         action_high: Upper bounds of advtest's action box (default: the env's).
+        steering: ``angle`` passes highway-env's steering angle on (clipped to advtest's
+            ``max_steer``); ``curvature`` passes the angle at which advtest's car (wheelbase
+            ``wheelbase``) follows the curvature highway-env's car would at that angle (a
+            5 m car in its bicycle model turns wider than advtest's 2.7 m wheelbase).
+        wheelbase: The victim's ``vehicle.wheelbase`` (m), for ``curvature``.
     """
 
     def __init__(self, policy: Any, *, goal: tuple[float, float, float] = GOAL,
                  max_speed: float | None = None, max_steer_rad: float | None = None,
                  max_accel: float | None = None, max_brake: float | None = None,
                  action_low: np.ndarray | None = None,
-                 action_high: np.ndarray | None = None) -> None:
+                 action_high: np.ndarray | None = None, steering: str = "angle",
+                 wheelbase: float | None = None) -> None:
+        if steering not in STEERING_MODES:
+            raise PolicyError(f"unknown highway-env steering map {steering!r}; use one of "
+                              f"{', '.join(STEERING_MODES)}")
         d = _vehicle_defaults()
+        self.steering = steering
+        self.wheelbase = wheelbase or d["wheelbase"]
         self.policy = policy
         #: sha256 of the weights file behind ``policy`` (set by ``make_policy``).
         self.content_sha256: str | None = None
@@ -137,7 +154,13 @@ class KinematicsGoalBridge:
         frame = np.asarray(observation, np.float64).reshape(len(a), -1)[:, -VICTIM_FRAME:]
         speed, in_reverse = frame[:, 4] * self.max_speed, frame[:, 6] > 0.5
         accel = a[:, 0] * ACCELERATION_RANGE_M_S2
-        steer = np.clip(a[:, 1] * STEERING_RANGE_RAD / self.max_steer_rad, -1.0, 1.0)
+        angle = a[:, 1] * STEERING_RANGE_RAD
+        if self.steering == "curvature":
+            # highway-env's bicycle turns with curvature sin(beta) / (L / 2), beta = atan(tan(
+            # angle) / 2), L its car's length; advtest's with tan(angle) / wheelbase.
+            curvature = np.sin(np.arctan(np.tan(angle) / 2)) / (HIGHWAY_LENGTH_M / 2)
+            angle = np.arctan(self.wheelbase * curvature)
+        steer = np.clip(angle / self.max_steer_rad, -1.0, 1.0)
         moving_back = speed < -STOPPED_M_S
         stopped = np.abs(speed) <= STOPPED_M_S
         # The gear: the motion's direction; from standstill the sign of the acceleration
@@ -237,7 +260,10 @@ def make_policy(path: str | os.PathLike[str] | None = None) -> KinematicsGoalBri
     if not chosen:
         raise PolicyError(f"set {POLICY_ENV} to the highway-env policy zip to bridge "
                           f"(e.g. {POLICY_ENV}=her_sac.zip)")
-    bridge = KinematicsGoalBridge(load_highway_zip(Path(chosen)))
+    steering = os.environ.get(STEERING_ENV, "angle") or "angle"
+    if steering not in STEERING_MODES:
+        raise PolicyError(f"{STEERING_ENV}={steering!r}: use one of {', '.join(STEERING_MODES)}")
+    bridge = KinematicsGoalBridge(load_highway_zip(Path(chosen)), steering=steering)
     # The zip's content is part of the victim's identity (records' victim_sha256, the attack
     # cache): see advtest.agents.imported.load_imported.
     bridge.content_sha256 = sha256_of(Path(chosen))
