@@ -142,8 +142,9 @@ def train(config: dict[str, Any], steps: int, work: Path, *, fresh: bool,
     if state_file.exists() and not fresh:
         state = json.loads(state_file.read_text(encoding="utf-8"))
         model = SAC.load(str(work / "checkpoint.zip"), env=env, device="cpu")
-        model.load_replay_buffer(str(work / "replay_buffer.pkl"))
         done, wall = int(state["env_steps"]), float(state["wall_time_s"])
+        if done < steps:  # the buffer only matters to go on training
+            model.load_replay_buffer(str(work / "replay_buffer.pkl"))
         log(f"resuming from {done} steps ({wall:.0f}s of training so far), "
             f"{model.replay_buffer.size()} transitions in the replay buffer")
     else:
@@ -190,7 +191,7 @@ def evaluate(policy_path: Path, config: dict[str, Any]) -> dict[str, Any]:
 
 def write_entry(out: Path, config: dict[str, Any], config_path: Path, steps: int,
                 wall: float, evaluation: dict[str, Any], argv: list[str], *,
-                stopped_early: bool = False) -> dict[str, Any]:
+                stopped_early: bool = False, budget: int | None = None) -> dict[str, Any]:
     from importlib.metadata import version
 
     from advtest.train.manifest import write_manifest_entry
@@ -210,7 +211,7 @@ def write_entry(out: Path, config: dict[str, Any], config_path: Path, steps: int
                              *map(shlex.quote, argv)]),
         "env_steps": steps,
         "cited_steps": config.get("cited_steps"),
-        "budget_steps": int((config.get("budget") or {}).get("steps", steps)),
+        "budget_steps": budget,
         "budget_reason": (config.get("budget") or {}).get("reason"),
         "stopped_by_deadline": stopped_early,
         "wall_time_s": round(wall, 1),
@@ -269,12 +270,16 @@ def main(argv: list[str] | None = None) -> int:
                                        deadline=deadline)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     model.save(str(args.out))
+    # A zip in the shipped folder loads only once its manifest entry records its sha256: write
+    # the entry, evaluate, then complete the entry with the evaluation.
+    write_entry(args.out, config, args.config, done, wall, {"pending": True}, argv,
+                stopped_early=stopped, budget=steps)
     log(f"saved {args.out}; evaluating in highway-env")
     evaluation = evaluate(args.out, config)
     log(f"highway-env success {evaluation['success_rate']:.3f} over "
         f"{evaluation['episodes']} episodes (seeds {evaluation['seeds']})")
     entry = write_entry(args.out, config, args.config, done, wall, evaluation, argv,
-                        stopped_early=stopped)
+                        stopped_early=stopped, budget=steps)
     log(f"manifest entry written: sha256 {entry['sha256'][:12]}..., {done} env steps, "
         f"{wall:.0f}s")
     return 0

@@ -1,0 +1,120 @@
+"""What the bridged highway-env policy's advtest episodes ended in, from their records.
+
+    python examples/highway_env/summary.py --publish     # reports/highway/summary.{json,md}
+
+Reads the episode records of the published runs, ``reports/highway/study/*/episodes.jsonl``
+(``advtest study --publish-to reports/highway/study``) and
+``reports/highway/family/*/*/episodes.jsonl`` (``advtest family --publish-to
+reports/highway/family``), and counts per condition how episodes ended and, for those ending in
+a collision of the victim, what it hit first (a wall, a parked car, an adversary); and the
+success rate by the number of parked cars next to the target (the goal observation sees none).
+The records themselves are not committed (like the study's); this summary is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from train_her_sac import REPO, log  # noqa: E402
+
+PUBLISHED = REPO / "reports" / "highway"
+
+
+def summarise(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """Terminations, first victim contacts and success by parked-car count of one condition."""
+    n = len(records)
+    ends = Counter(r["termination"] for r in records)
+    hits = Counter(r.get("victim_hit") or "none" for r in records
+                   if r["termination"] == "victim_collision")
+    by_parked: dict[str, dict[str, float]] = {}
+    for count in sorted({len(r["layout"]["parked"]) for r in records}):
+        group = [r for r in records if len(r["layout"]["parked"]) == count]
+        by_parked[str(count)] = {"episodes": len(group),
+                                 "success_rate": sum(r["success"] for r in group) / len(group)}
+    return {"episodes": n, "success_rate": sum(r["success"] for r in records) / n,
+            "terminations": dict(ends.most_common()),
+            "victim_collision_first_hit": dict(hits.most_common()),
+            "success_by_parked_cars": by_parked,
+            "mean_steps": sum(r["steps"] for r in records) / n}
+
+
+def read(path: Path) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line]
+
+
+def collect(root: Path) -> dict[str, Any]:
+    """``{condition: summary}`` over the study and family folders under ``root``."""
+    conditions: dict[str, Any] = {}
+    for kind, pattern in (("study", "study/*/episodes.jsonl"),
+                          ("family", "family/*/*/episodes.jsonl")):
+        results = root / kind / "results.json"
+        if not results.is_file():
+            raise SystemExit(f"{results} is missing: publish the {kind} first")
+        meta = json.loads(results.read_text(encoding="utf-8"))
+        for path in sorted(root.glob(pattern)):
+            records = read(path)
+            if not records:
+                continue
+            name = f"{kind}: {path.parent.name}"
+            conditions[name] = {"scenario": records[0]["scenario"],
+                                "adversary": records[0]["adversary"],
+                                "git_commit": meta["provenance"].get("git_commit"),
+                                **summarise(records)}
+    return conditions
+
+
+def markdown(data: dict[str, Any]) -> str:
+    lines = ["# The bridged highway-env policy in advtest: how its episodes ended", "",
+             f"From the episode records of `reports/highway/study` and `reports/highway/family`; "
+             f"written by `{data['command']}` at commit `{data['git_commit']}`. A collision "
+             "is counted by what the victim hit first.", "",
+             "| condition | scenario | adversary | episodes | success | collisions: wall / "
+             "parked car / adversary | timeouts | success with 0 / 1 / 2 parked cars |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, c in data["conditions"].items():
+        ends, hits = c["terminations"], c["victim_collision_first_hit"]
+        n = c["episodes"]
+        share = " / ".join(f"{hits.get(k, 0) / n:.0%}" for k in ("wall", "environment",
+                                                                 "adversary"))
+        parked = " / ".join(
+            f"{c['success_by_parked_cars'][k]['success_rate']:.0%} "
+            f"(n={c['success_by_parked_cars'][k]['episodes']})"
+            if k in c["success_by_parked_cars"] else "-" for k in ("0", "1", "2"))
+        lines.append(f"| {name} | {c['scenario']} | {c['adversary']} | {n} | "
+                     f"{c['success_rate']:.1%} | {share} | {ends.get('timeout', 0) / n:.0%} | "
+                     f"{parked} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--root", type=Path, default=PUBLISHED)
+    parser.add_argument("--publish", action="store_true",
+                        help="write reports/highway/summary.{json,md} (needs a clean tree)")
+    args = parser.parse_args(argv)
+    from advtest.provenance import clean_commit, git_commit
+
+    commit = clean_commit("summary.py --publish", REPO) if args.publish else git_commit()
+    data = {"command": " ".join(["python", "examples/highway_env/summary.py",
+                                 *(argv if argv is not None else sys.argv[1:])]),
+            "git_commit": commit, "conditions": collect(args.root)}
+    text = markdown(data)
+    if args.publish:
+        (PUBLISHED / "summary.json").write_text(json.dumps(data, indent=2) + "\n",
+                                                encoding="utf-8")
+        (PUBLISHED / "summary.md").write_text(text, encoding="utf-8")
+        log(f"wrote {PUBLISHED / 'summary.json'} and {PUBLISHED / 'summary.md'}")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
