@@ -157,7 +157,7 @@ def test_her_sac_zip_loads_from_weights_and_acts_like_sb3(her_sac_zip, monkeypat
 
 def test_the_zip_is_part_of_the_victims_identity(her_sac_zip, tmp_path: Path,
                                                  monkeypatch) -> None:
-    """Two zips run by the same bridge are two victims (victim_sha256 differs)."""
+    """Two zips, or two steering maps, run by the same bridge are two victims."""
     from advtest.agents.policies import load_policy, sha256_of
     from advtest.bridges.highway import make_policy
     from advtest.envs.parking import victim_observation_space
@@ -167,13 +167,18 @@ def test_the_zip_is_part_of_the_victims_identity(her_sac_zip, tmp_path: Path,
     model.policy.actor.mu.bias.data += 0.1
     model.save(str(other))
     model.policy.actor.mu.bias.data -= 0.1
-    assert make_policy(path).content_sha256 == sha256_of(path)
+    assert sha256_of(path) != sha256_of(other)
     shas = []
-    for zip_path in (path, other, path):
+    for zip_path, steering in ((path, "angle"), (other, "angle"), (path, "angle"),
+                               (path, "curvature")):
         monkeypatch.setenv("ADVTEST_HIGHWAY_POLICY", str(zip_path))
+        monkeypatch.setenv("ADVTEST_HIGHWAY_STEERING", steering)
         shas.append(load_policy("advtest.bridges.highway:make_policy",
                                 victim_observation_space(), action_space()).sha256)
-    assert shas[0] != shas[1] and shas[0] == shas[2]
+    assert shas[0] != shas[1] and shas[0] == shas[2] and shas[3] not in shas[:3]
+    monkeypatch.setenv("ADVTEST_HIGHWAY_STEERING", "sideways")
+    with pytest.raises(PolicyError, match="ADVTEST_HIGHWAY_STEERING='sideways': use one of"):
+        make_policy(path)
 
 
 def test_a_zip_under_the_shipped_name_must_match_the_manifest(her_sac_zip, tmp_path: Path,

@@ -27,6 +27,7 @@ training saves it) is loaded from its weights alone, without unpickling.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from pathlib import Path
@@ -113,7 +114,8 @@ class KinematicsGoalBridge:
         self.steering = steering
         self.wheelbase = wheelbase or d["wheelbase"]
         self.policy = policy
-        #: sha256 of the weights file behind ``policy`` (set by ``make_policy``).
+        #: sha256 of the weights file behind ``policy`` and the steering map (set by
+        #: ``make_policy``).
         self.content_sha256: str | None = None
         self.goal = goal
         self.max_speed = max_speed or d["max_speed"]
@@ -264,7 +266,8 @@ def make_policy(path: str | os.PathLike[str] | None = None) -> KinematicsGoalBri
     if steering not in STEERING_MODES:
         raise PolicyError(f"{STEERING_ENV}={steering!r}: use one of {', '.join(STEERING_MODES)}")
     bridge = KinematicsGoalBridge(load_highway_zip(Path(chosen)), steering=steering)
-    # The zip's content is part of the victim's identity (records' victim_sha256, the attack
-    # cache): see advtest.agents.imported.load_imported.
-    bridge.content_sha256 = sha256_of(Path(chosen))
+    # The zip's content and the steering map are part of the victim's identity (records'
+    # victim_sha256, the attack cache): see advtest.agents.imported.load_imported.
+    bridge.content_sha256 = hashlib.sha256(
+        f"{sha256_of(Path(chosen))}:steering={steering}".encode()).hexdigest()
     return bridge

@@ -2,10 +2,9 @@
 
     python examples/highway_env/summary.py --publish     # reports/highway/summary.{json,md}
 
-Reads the episode records of the published runs, ``reports/highway/study/*/episodes.jsonl``
-(``advtest study --publish-to reports/highway/study``) and
-``reports/highway/family/*/*/episodes.jsonl`` (``advtest family --publish-to
-reports/highway/family``), and counts per condition how episodes ended and, for those ending in
+Reads the episode records of the runs published under ``reports/highway/`` (each folder with a
+``results.json``: ``advtest study --publish-to reports/highway/study``, ``advtest family
+--publish-to reports/highway/family`` and ``.../unattacked``), and counts per condition how episodes ended and, for those ending in
 a collision of the victim, what it hit first (a wall, a parked car, an adversary); and the
 success rate by the number of parked cars next to the target (the goal observation sees none).
 The records themselves are not committed (like the study's); this summary is.
@@ -51,19 +50,19 @@ def read(path: Path) -> list[dict[str, Any]]:
 
 
 def collect(root: Path) -> dict[str, Any]:
-    """``{condition: summary}`` over the study and family folders under ``root``."""
+    """``{condition: summary}`` over the published folders under ``root`` (``study``, ...)."""
     conditions: dict[str, Any] = {}
-    for kind, pattern in (("study", "study/*/episodes.jsonl"),
-                          ("family", "family/*/*/episodes.jsonl")):
-        results = root / kind / "results.json"
-        if not results.is_file():
-            raise SystemExit(f"{results} is missing: publish the {kind} first")
-        meta = json.loads(results.read_text(encoding="utf-8"))
-        for path in sorted(root.glob(pattern)):
+    folders = sorted(p.parent for p in root.glob("*/results.json"))
+    if not folders:
+        raise SystemExit(f"{root} holds no published run (*/results.json): publish them first")
+    for folder in folders:
+        meta = json.loads((folder / "results.json").read_text(encoding="utf-8"))
+        paths = sorted(folder.glob("*/episodes.jsonl")) + sorted(folder.glob("*/*/episodes.jsonl"))
+        for path in paths:
             records = read(path)
             if not records:
                 continue
-            name = f"{kind}: {path.parent.name}"
+            name = f"{folder.name}: {path.parent.name}"
             conditions[name] = {"scenario": records[0]["scenario"],
                                 "adversary": records[0]["adversary"],
                                 "git_commit": meta["provenance"].get("git_commit"),
@@ -73,7 +72,7 @@ def collect(root: Path) -> dict[str, Any]:
 
 def markdown(data: dict[str, Any]) -> str:
     lines = ["# The bridged highway-env policy in advtest: how its episodes ended", "",
-             f"From the episode records of `reports/highway/study` and `reports/highway/family`; "
+             f"From the episode records of the runs published under `reports/highway/`; "
              f"written by `{data['command']}` at commit `{data['git_commit']}`. A collision "
              "is counted by what the victim hit first.", "",
              "| condition | scenario | adversary | episodes | success | collisions: wall / "
