@@ -500,3 +500,49 @@ policies:
       collisions_env: 11.82
       block_time_steps: 151.808
       timeout_rate: 0.534
+  highway_her_sac.zip:
+    sha256: a7e1057a07795e84b07fc711bb50cc020e3f3ab5b423bd3b1d24b55b6ab08937
+    algorithm: SAC
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: b537000cacdd8b1bbe7784c854628ae74de127f4
+    env_version: 1
+    created: '2026-12-16T09:30:27+00:00'
+    role: victim (highway-env parking-v0 policy, run through advtest.bridges.highway)
+    env_id: highway-env parking-v0
+    highway_env: 1.12.2
+    gymnasium: 1.4.0
+    config: examples/highway_env/her_sac.yaml
+    command: python examples/highway_env/train_her_sac.py --deadline 09:33
+    env_steps: 50000
+    cited_steps: 200000
+    budget_steps: 50000
+    budget_reason: 'a quarter of the cited 2e5 steps: a 1500-step run on this 2-core machine, niced beside another training run, measured 12.3 steps/s (`python examples/highway_env/train_her_sac.py --measure 1500`), and the run had about 70 minutes; 2e5 steps would take about 4.5 hours here. Train with `--steps 200000` for the cited budget.'
+    stopped_by_deadline: false
+    wall_time_s: 4203.6
+    note: 'trained by the run started at commit e746632 (same training code); its evaluation stopped on the shipped-name check (no manifest entry yet), so this entry and the evaluation are from the same command rerun at the commit above, which resumed the 50000-step checkpoint (runs/highway_her_sac) and trained no further step'
+    hyperparameters:
+      sac:
+        buffer_size: 1000000
+        batch_size: 256
+        gamma: 0.95
+        learning_rate: 0.001
+        policy_kwargs:
+          net_arch:
+          - 256
+          - 256
+          - 256
+      her:
+        n_sampled_goal: 4
+        goal_selection_strategy: future
+      env_config:
+        duration: 20
+      seed: 0
+    eval_highway_env:
+      episodes: 200
+      seeds: 100000..100199
+      success_rate: 0.985
+      crash_rate: 0.015
+      mean_steps: 20.68
+      deterministic: true
