@@ -6,9 +6,12 @@
 #   unattacked/  adjacent_exit with its adversaries braking (no adversary), EPISODES;
 #   family/      four lot-family members, EPISODES each, no adversary;
 #   curvature/   nominal and adjacent_exit (no adversary) with ADVTEST_HIGHWAY_STEERING=curvature;
+#   open_lot/, open_lot_curvature/  examples/highway_env/scenarios/open_lot.yaml (nominal with a
+#                20 m aisle, no parked car), both steering maps;
 #   variants.*   the policy in highway-env itself with one of advtest's differences at a time;
 #   summary.*    what the advtest episodes ended in (from their records; after the runs).
-# Usage: examples/highway_env/publish.sh [all|runs|variants|summary] [EPISODES] [VARIANT_EPISODES]
+# Usage: examples/highway_env/publish.sh [all|runs|open_lot|variants|summary] [EPISODES]
+#        [VARIANT_EPISODES]
 # (defaults: all, 200, 100). `runs` and `variants` are independent (may run side by side).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -29,6 +32,13 @@ runs() {
         --member east_start --member south_standard --publish-to reports/highway/family
     ADVTEST_HIGHWAY_STEERING=curvature "${RUN[@]}" family "${COMMON[@]}" --family scenarios \
         --member nominal --member adjacent_exit --publish-to reports/highway/curvature
+    open_lot
+}
+open_lot() {
+    "${RUN[@]}" family "${COMMON[@]}" --family examples/highway_env/scenarios \
+        --publish-to reports/highway/open_lot
+    ADVTEST_HIGHWAY_STEERING=curvature "${RUN[@]}" family "${COMMON[@]}" \
+        --family examples/highway_env/scenarios --publish-to reports/highway/open_lot_curvature
 }
 variants() {
     nice -n 10 python examples/highway_env/variants.py --episodes "$VARIANT_EPISODES" --publish
@@ -38,6 +48,6 @@ summary() {
 }
 case "$PART" in
     all) runs; variants; summary ;;
-    runs|variants|summary) "$PART" ;;
-    *) echo "usage: $0 [all|runs|variants|summary] [EPISODES] [VARIANT_EPISODES]" >&2; exit 2 ;;
+    runs|open_lot|variants|summary) "$PART" ;;
+    *) echo "usage: $0 [all|runs|open_lot|variants|summary] [EPISODES] [VARIANT_EPISODES]" >&2; exit 2 ;;
 esac

@@ -15,7 +15,11 @@ changes one thing to what advtest's victim car has (``advtest.scenario.spec.Vehi
 - ``size``: advtest's car, 4.5 x 1.8 m (highway-env: 5.0 x 2.0 m; in highway-env's bicycle
   model the length also sets the turning radius);
 - ``rate``: advtest's control rate, 10 Hz (highway-env: 5 Hz);
-- ``all``: all of these at once.
+- ``all``: all of these at once;
+- ``criterion``: nothing changed but advtest's success criterion (``nominal``'s: within 0.5 m
+  of the goal, 10 deg of its heading, below 0.3 m/s, at any step), played on past highway-env's
+  own success (which ends the episode: within about 1.4 m along and 4.8 m across the slot and
+  40 deg of the heading, at any speed) until a crash or the 20 s.
 
 What this isolates is how much of the policy's skill survives each difference *in the world it
 was trained in*; what ``advtest run`` measures on top is the rest: advtest's lots (a 7.5 m
@@ -40,7 +44,7 @@ sys.path.insert(0, str(HERE))
 
 from train_her_sac import DEFAULT_CONFIG, DEFAULT_OUT, REPO, load_config, log  # noqa: E402
 
-VARIANTS = ("trained", "speed", "accel", "steer", "size", "rate", "all")
+VARIANTS = ("trained", "speed", "accel", "steer", "size", "rate", "all", "criterion")
 PUBLISHED = REPO / "reports" / "highway"
 
 
@@ -62,6 +66,8 @@ def play(actor: Any, config: dict[str, Any], variant: str, episodes: int) -> dic
 
     v = _vehicle()
     changes = {"speed", "accel", "steer", "size", "rate"} if variant == "all" else {variant}
+    strict = variant == "criterion"
+    criterion = {"position_m": 0.5, "heading_deg": 10.0, "speed_m_s": 0.3}
     env_config = dict(config.get("env_config") or {})
     if "rate" in changes:
         env_config["policy_frequency"] = 10
@@ -105,6 +111,16 @@ def play(actor: Any, config: dict[str, Any], variant: str, episodes: int) -> dic
                 action[1] = angle / steer_range
             obs, _, terminated, truncated, info = env.step(action.astype(np.float32))
             steps_total += 1
+            if strict:
+                goal = car.goal
+                error = math.hypot(*(np.asarray(car.position) - np.asarray(goal.position)))
+                turn = abs((car.heading - goal.heading + math.pi) % (2 * math.pi) - math.pi)
+                met = (error <= criterion["position_m"]
+                       and math.degrees(turn) <= criterion["heading_deg"]
+                       and abs(car.speed) <= criterion["speed_m_s"])
+                info = {**info, "is_success": met}
+                crashed = bool(info.get("crashed", False))
+                terminated = met or crashed
         successes += bool(info.get("is_success", False))
         crashes += bool(info.get("crashed", False))
     return {"episodes": episodes, "success_rate": successes / episodes,
@@ -140,6 +156,7 @@ WHAT = {
     "size": "car 4.5 x 1.8 m (also a shorter turning radius)",
     "rate": "control at 10 Hz",
     "all": "all of the above",
+    "criterion": "advtest's success criterion (0.5 m, 10 deg, 0.3 m/s), nothing else",
 }
 
 
