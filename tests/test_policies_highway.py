@@ -155,6 +155,52 @@ def test_her_sac_zip_loads_from_weights_and_acts_like_sb3(her_sac_zip, monkeypat
                                atol=1e-5)
 
 
+def test_the_zip_is_part_of_the_victims_identity(her_sac_zip, tmp_path: Path,
+                                                 monkeypatch) -> None:
+    """Two zips, or two steering maps, run by the same bridge are two victims."""
+    from advtest.agents.policies import load_policy, sha256_of
+    from advtest.bridges.highway import make_policy
+    from advtest.envs.parking import victim_observation_space
+
+    path, model = her_sac_zip
+    other = tmp_path / "other.zip"
+    model.policy.actor.mu.bias.data += 0.1
+    model.save(str(other))
+    model.policy.actor.mu.bias.data -= 0.1
+    assert sha256_of(path) != sha256_of(other)
+    shas = []
+    for zip_path, steering in ((path, "angle"), (other, "angle"), (path, "angle"),
+                               (path, "curvature")):
+        monkeypatch.setenv("ADVTEST_HIGHWAY_POLICY", str(zip_path))
+        monkeypatch.setenv("ADVTEST_HIGHWAY_STEERING", steering)
+        shas.append(load_policy("advtest.bridges.highway:make_policy",
+                                victim_observation_space(), action_space()).sha256)
+    assert shas[0] != shas[1] and shas[0] == shas[2] and shas[3] not in shas[:3]
+    monkeypatch.setenv("ADVTEST_HIGHWAY_STEERING", "sideways")
+    with pytest.raises(PolicyError, match="ADVTEST_HIGHWAY_STEERING='sideways': use one of"):
+        make_policy(path)
+
+
+def test_a_zip_under_the_shipped_name_must_match_the_manifest(her_sac_zip, tmp_path: Path,
+                                                              monkeypatch) -> None:
+    import shutil
+
+    import yaml
+
+    from advtest import paths
+
+    path, _ = her_sac_zip
+    shipped = tmp_path / "policies"
+    shipped.mkdir()
+    shutil.copy(path, shipped / "highway_her_sac.zip")
+    (shipped / "MANIFEST.yaml").write_text(yaml.safe_dump(
+        {"policies": {"highway_her_sac.zip": {"sha256": "0" * 64}}}), encoding="utf-8")
+    monkeypatch.setattr(paths, "policies_dir", lambda: shipped)
+    monkeypatch.setattr("advtest.agents.policies.policies_dir", lambda: shipped)
+    with pytest.raises(PolicyError, match="does not match MANIFEST.yaml"):
+        load_highway_zip(shipped / "highway_her_sac.zip")
+
+
 def test_non_goal_zips_are_refused(tmp_path: Path) -> None:
     from stable_baselines3 import PPO
 
@@ -215,3 +261,18 @@ def test_pytest_gate_with_the_bridged_highway_policy(her_sac_zip, pytester: pyte
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*advtest gate success_rate>=0.9 violated*",
                                  "*victim advtest.bridges.highway:make_policy*"])
+
+
+def test_curvature_steering_follows_highway_envs_turning_circle() -> None:
+    """``curvature``: advtest's car (wheelbase 2.7 m) turns on highway-env's circle."""
+    bridge = KinematicsGoalBridge(None, steering="curvature")
+    obs = np.stack([_frame(0, 0, 0, 0)] * 3)
+    steer = bridge.controls(np.array([[0, 1.0], [0, -0.5], [0, 0.0]]), obs)[:, 2]
+    for command, got in zip((1.0, -0.5, 0.0), steer):
+        angle = command * math.radians(45)
+        beta = math.atan(math.tan(angle) / 2)
+        highway_curvature = math.sin(beta) / 2.5  # 5 m car, half its length
+        assert math.tan(got * math.radians(35)) / 2.7 == pytest.approx(highway_curvature)
+    assert abs(steer[0]) < 1  # highway-env's full lock is within advtest's 35 deg
+    with pytest.raises(PolicyError, match="unknown highway-env steering map 'nope'"):
+        KinematicsGoalBridge(None, steering="nope")

@@ -27,6 +27,7 @@ training saves it) is loaded from its weights alone, without unpickling.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from pathlib import Path
@@ -43,6 +44,8 @@ from advtest.agents.policies import (
     _zip_members,
     algorithm_of,
     read_policy_file,
+    sha256_of,
+    verify_shipped,
     zip_metadata,
 )
 from advtest.envs.core import N_FRAMES, POSITION_SCALE_M, VICTIM_FRAME
@@ -62,6 +65,11 @@ GOAL = (2.0, 14.0, math.pi / 2)
 STOPPED_M_S = 0.05
 #: Environment variable naming the zip ``make_policy`` loads.
 POLICY_ENV = "ADVTEST_HIGHWAY_POLICY"
+#: Environment variable choosing the steering map (``angle``, the default, or ``curvature``).
+STEERING_ENV = "ADVTEST_HIGHWAY_STEERING"
+STEERING_MODES = ("angle", "curvature")
+#: highway-env's car length (m), which is also its bicycle model's wheelbase.
+HIGHWAY_LENGTH_M = 5.0
 #: Dict keys in the order SB3's CombinedExtractor concatenates them (gymnasium sorts them).
 KEYS = ("achieved_goal", "desired_goal", "observation")
 
@@ -69,6 +77,7 @@ KEYS = ("achieved_goal", "desired_goal", "observation")
 def _vehicle_defaults() -> dict[str, float]:
     v = VehicleSpec()
     return {"max_speed": v.max_speed, "max_steer_rad": math.radians(v.max_steer),
+            "wheelbase": v.wheelbase,
             "max_accel": v.max_accel, "max_brake": v.max_brake}
 
 
@@ -85,15 +94,29 @@ class KinematicsGoalBridge:
         max_brake: The victim's ``vehicle.max_brake`` (m/s^2).
         action_low: Lower bounds of advtest's action box (default: the env's).
         action_high: Upper bounds of advtest's action box (default: the env's).
+        steering: ``angle`` passes highway-env's steering angle on (clipped to advtest's
+            ``max_steer``); ``curvature`` passes the angle at which advtest's car (wheelbase
+            ``wheelbase``) follows the curvature highway-env's car would at that angle (a
+            5 m car in its bicycle model turns wider than advtest's 2.7 m wheelbase).
+        wheelbase: The victim's ``vehicle.wheelbase`` (m), for ``curvature``.
     """
 
     def __init__(self, policy: Any, *, goal: tuple[float, float, float] = GOAL,
                  max_speed: float | None = None, max_steer_rad: float | None = None,
                  max_accel: float | None = None, max_brake: float | None = None,
                  action_low: np.ndarray | None = None,
-                 action_high: np.ndarray | None = None) -> None:
+                 action_high: np.ndarray | None = None, steering: str = "angle",
+                 wheelbase: float | None = None) -> None:
+        if steering not in STEERING_MODES:
+            raise PolicyError(f"unknown highway-env steering map {steering!r}; use one of "
+                              f"{', '.join(STEERING_MODES)}")
         d = _vehicle_defaults()
+        self.steering = steering
+        self.wheelbase = wheelbase or d["wheelbase"]
         self.policy = policy
+        #: sha256 of the weights file behind ``policy`` and the steering map (set by
+        #: ``make_policy``).
+        self.content_sha256: str | None = None
         self.goal = goal
         self.max_speed = max_speed or d["max_speed"]
         self.max_steer_rad = max_steer_rad or d["max_steer_rad"]
@@ -133,7 +156,13 @@ class KinematicsGoalBridge:
         frame = np.asarray(observation, np.float64).reshape(len(a), -1)[:, -VICTIM_FRAME:]
         speed, in_reverse = frame[:, 4] * self.max_speed, frame[:, 6] > 0.5
         accel = a[:, 0] * ACCELERATION_RANGE_M_S2
-        steer = np.clip(a[:, 1] * STEERING_RANGE_RAD / self.max_steer_rad, -1.0, 1.0)
+        angle = a[:, 1] * STEERING_RANGE_RAD
+        if self.steering == "curvature":
+            # highway-env's bicycle turns with curvature sin(beta) / (L / 2), beta = atan(tan(
+            # angle) / 2), L its car's length; advtest's with tan(angle) / wheelbase.
+            curvature = np.sin(np.arctan(np.tan(angle) / 2)) / (HIGHWAY_LENGTH_M / 2)
+            angle = np.arctan(self.wheelbase * curvature)
+        steer = np.clip(angle / self.max_steer_rad, -1.0, 1.0)
         moving_back = speed < -STOPPED_M_S
         stopped = np.abs(speed) <= STOPPED_M_S
         # The gear: the motion's direction; from standstill the sign of the acceleration
@@ -183,7 +212,9 @@ def load_highway_zip(path: Path) -> DictMlpActor:
     import torch.nn as nn
 
     label = str(path)
-    archive = _zip_members(read_policy_file(path), label)
+    data = read_policy_file(path)
+    verify_shipped(path, data)  # policies/highway_her_sac.zip must match its manifest sha256
+    archive = _zip_members(data, label)
     meta = zip_metadata(archive, label)
     algorithm, _ = algorithm_of(meta)
     space = meta.get("observation_space") or {}
@@ -231,4 +262,12 @@ def make_policy(path: str | os.PathLike[str] | None = None) -> KinematicsGoalBri
     if not chosen:
         raise PolicyError(f"set {POLICY_ENV} to the highway-env policy zip to bridge "
                           f"(e.g. {POLICY_ENV}=her_sac.zip)")
-    return KinematicsGoalBridge(load_highway_zip(Path(chosen)))
+    steering = os.environ.get(STEERING_ENV, "angle") or "angle"
+    if steering not in STEERING_MODES:
+        raise PolicyError(f"{STEERING_ENV}={steering!r}: use one of {', '.join(STEERING_MODES)}")
+    bridge = KinematicsGoalBridge(load_highway_zip(Path(chosen)), steering=steering)
+    # The zip's content and the steering map are part of the victim's identity (records'
+    # victim_sha256, the attack cache): see advtest.agents.imported.load_imported.
+    bridge.content_sha256 = hashlib.sha256(
+        f"{sha256_of(Path(chosen))}:steering={steering}".encode()).hexdigest()
+    return bridge
