@@ -31,7 +31,24 @@ from advtest.spaces import (
 )
 
 
-class BatchedAdversarialVecEnv(VecEnv):
+class _MatchIndices:
+    """``indices`` handling shared by the batched vec envs: every match is one env, none wrapped."""
+
+    num_envs: int
+
+    def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
+        """No match is wrapped."""
+        return [False] * len(self._indices(indices))
+
+    def _indices(self, indices: Any) -> Sequence[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+
+class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
     """B adversarial matches in lockstep, one batched victim call per step.
 
     Args:
@@ -171,17 +188,6 @@ class BatchedAdversarialVecEnv(VecEnv):
         result = getattr(self, method_name)(*method_args, **method_kwargs)
         return [result] * len(self._indices(indices))
 
-    def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
-        """No match is wrapped."""
-        return [False] * len(self._indices(indices))
-
-    def _indices(self, indices: Any) -> Sequence[int]:
-        if indices is None:
-            return range(self.num_envs)
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
-
 
 def _worker(remote: Any, parent: Any, spec: bytes) -> None:
     """A ``ProcessBatchedVecEnv`` worker: one ``BatchedAdversarialVecEnv`` over its slots."""
@@ -217,7 +223,7 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
         remote.close()
 
 
-class ProcessBatchedVecEnv(VecEnv):
+class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
     """``BatchedAdversarialVecEnv`` split over worker processes (one batch of slots each).
 
     Match ``i`` of ``B`` is the same match as in one ``BatchedAdversarialVecEnv(B, ...)`` (its
@@ -323,14 +329,3 @@ class ProcessBatchedVecEnv(VecEnv):
             return [None] * len(self._indices(indices))
         result = self._all("call", (method_name, method_args, method_kwargs))[0]
         return [result] * len(self._indices(indices))
-
-    def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
-        """No match is wrapped."""
-        return [False] * len(self._indices(indices))
-
-    def _indices(self, indices: Any) -> Sequence[int]:
-        if indices is None:
-            return range(self.num_envs)
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
