@@ -268,7 +268,7 @@ def test_curvature_steering_follows_highway_envs_turning_circle() -> None:
     bridge = KinematicsGoalBridge(None, steering="curvature")
     obs = np.stack([_frame(0, 0, 0, 0)] * 3)
     steer = bridge.controls(np.array([[0, 1.0], [0, -0.5], [0, 0.0]]), obs)[:, 2]
-    for command, got in zip((1.0, -0.5, 0.0), steer):
+    for command, got in zip((1.0, -0.5, 0.0), steer, strict=True):
         angle = command * math.radians(45)
         beta = math.atan(math.tan(angle) / 2)
         highway_curvature = math.sin(beta) / 2.5  # 5 m car, half its length

@@ -19,9 +19,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from advtest.commands.study import print_summary
+from advtest.commands.study import PUBLISHED_STUDY, print_summary, publish_target
 from advtest.harness.runner import RunSpec, default_workers, execute, write_results
-from advtest.harness.study import command_line, condition_entry, family_condition, provenance
+from advtest.harness.study import (
+    command_line,
+    condition_entry,
+    family_condition,
+    provenance,
+    victim_folder,
+)
 from advtest.paths import DEFAULT_VICTIM, scenario_files
 from advtest.provenance import REPO_ROOT, clean_commit, tracked_files_under
 from advtest.report.build import write_reports
@@ -30,27 +36,6 @@ from advtest.report.build import write_reports
 FAMILY = Path("scenarios/family")
 PUBLISHED_FAMILY = Path("reports/family")
 SCRATCH_FAMILY = Path("runs/family")
-
-
-def publish_target(folder: Path, *, reserved: tuple[Path, ...] = ()) -> Path:
-    """``folder`` checked as a ``--publish-to`` target: a folder under the checkout's ``reports/``.
-
-    Returns it relative to the checkout. ``reserved`` folders belong to another command
-    (``reports/study`` is ``advtest publish``'s).
-
-    Raises:
-        ValueError: ``folder`` is outside ``reports/``, is ``reports/`` itself, or is reserved.
-    """
-    reports = (REPO_ROOT / "reports").resolve()
-    target = (folder if folder.is_absolute() else Path.cwd() / folder).resolve()
-    if target == reports or reports not in target.parents:
-        raise ValueError(f"--publish-to must name a folder under {reports} (a committed "
-                         f"report), got {folder}")
-    relative = target.relative_to(REPO_ROOT.resolve())
-    for other in reserved:
-        if relative == other or other in relative.parents:
-            raise ValueError(f"--publish-to {folder}: {other} is written by another command")
-    return relative
 
 
 def select_members(family: Path, members: list[str] | None) -> list[Path]:
@@ -94,16 +79,6 @@ def output_folder(command: str, *, publish: bool, out: Path | None, published: P
                              f"{published}, or another --out")
     out.mkdir(parents=True, exist_ok=True)
     return out, commit
-
-
-def victim_folder(victim: str) -> str:
-    """The sub-folder of a victim's runs: its file stem, or ``module.factory`` for an import path.
-
-    (``Path("pkg.mod:make").stem`` would be ``pkg``: the import path keeps its own name.)
-    """
-    if ":" in victim and not victim.endswith((".zip", ".onnx")):
-        return victim.replace(":", ".")
-    return Path(victim).stem
 
 
 def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, seed: int,
@@ -157,7 +132,7 @@ def from_args(args: argparse.Namespace) -> int:
         raise ValueError("--publish writes reports/family: drop --out")
     if publish_to is not None and (args.out is not None or args.publish):
         raise ValueError("--publish-to writes its folder: drop --out and --publish")
-    published = (publish_target(publish_to, reserved=(Path("reports/study"),))
+    published = (publish_target(publish_to, reserved=(PUBLISHED_STUDY,))
                  if publish_to is not None else PUBLISHED_FAMILY)
     publish = args.publish or publish_to is not None
     results = family_command(

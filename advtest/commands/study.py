@@ -236,6 +236,27 @@ def run_from_args(args: argparse.Namespace) -> int:
     return 0
 
 
+def publish_target(folder: Path, *, reserved: tuple[Path, ...] = ()) -> Path:
+    """``folder`` checked as a ``--publish-to`` target: a folder under the checkout's ``reports/``.
+
+    Returns it relative to the checkout. ``reserved`` folders belong to another command
+    (``reports/study`` is ``advtest publish``'s).
+
+    Raises:
+        ValueError: ``folder`` is outside ``reports/``, is ``reports/`` itself, or is reserved.
+    """
+    reports = (REPO_ROOT / "reports").resolve()
+    target = (folder if folder.is_absolute() else Path.cwd() / folder).resolve()
+    if target == reports or reports not in target.parents:
+        raise ValueError(f"--publish-to must name a folder under {reports} (a committed "
+                         f"report), got {folder}")
+    relative = target.relative_to(REPO_ROOT.resolve())
+    for other in reserved:
+        if relative == other or other in relative.parents:
+            raise ValueError(f"--publish-to {folder}: {other} is written by another command")
+    return relative
+
+
 def study_from_args(args: argparse.Namespace) -> int:
     """``advtest study ...``: 1 when the victim policy is missing."""
     if args.notes is not None:
@@ -243,8 +264,6 @@ def study_from_args(args: argparse.Namespace) -> int:
     out, publish, extra = args.out, False, None
     publish_to = getattr(args, "publish_to", None)
     if publish_to is not None:
-        from advtest.commands.family import publish_target
-
         if args.out != SCRATCH_STUDY:
             raise ValueError("--publish-to writes its folder: drop --out")
         out = REPO_ROOT / publish_target(publish_to, reserved=(PUBLISHED_STUDY,))

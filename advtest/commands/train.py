@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from advtest.attack import victim_sha256
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
 from advtest.paths import resolve_config
 from advtest.train import curves  # curves.DEFAULT_OUT read at call time (tests point it away)
@@ -64,8 +65,6 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
                             victim: str, scenario: str, progress: bool = True) -> int:
     """Train (or resume) an adversary, save it to ``out`` and write its manifest entry."""
     require_clean_for(out, f"training {out}")
-    from advtest.attack import victim_sha256
-
     trained_against = victim_sha256(victim)  # before training: the weights it is trained against
     summary = train_adversary(reward, config, out, init=init, victim=victim, scenario=scenario,
                               progress=progress)

@@ -19,9 +19,8 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from advtest.envs.core import Match, adversary_reward
+from advtest.envs.core import Match, adversary_reward, push_victim_frames
 from advtest.envs.scenarios import ScenarioLike, layout_factory
-from advtest.sim.world import victim_ranges_batch
 from advtest.spaces import (
     ACTION_HIGH,
     ACTION_LOW,
@@ -126,10 +125,7 @@ class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
         outcomes = [match.step(v_act[i], [actions[i], *others.get(i, [])],
                                defer_victim_frame=True)
                     for i, match in enumerate(self.matches)]
-        # The victims' range sensors of all matches at once (the same numbers as one by one).
-        for match, ranges in zip(self.matches, victim_ranges_batch(
-                [m.world for m in self.matches]), strict=True):
-            match.push_victim_frame(ranges)
+        push_victim_frames(self.matches)
         for i, (match, outcome) in enumerate(zip(self.matches, outcomes, strict=True)):
             rewards[i] = adversary_reward(outcome, self.reward_mode)
             if match.done:

@@ -34,7 +34,13 @@ import numpy as np
 from advtest.scenario.layout import Layout
 from advtest.scenario.sampling import block_area
 from advtest.sim.vehicle import wrap_angle
-from advtest.sim.world import PENETRATION_TOLERANCE_M, BoxTest, Category, World
+from advtest.sim.world import (
+    PENETRATION_TOLERANCE_M,
+    BoxTest,
+    Category,
+    World,
+    victim_ranges_batch,
+)
 from advtest.spaces import (
     ADVERSARY_FRAME,
     N_FRAMES,
@@ -496,3 +502,14 @@ class Match:
     def _pose_of(vehicle: Any) -> list[float]:
         x, y = vehicle.centre_xy()
         return [x, y, vehicle.state.heading_rad]
+
+
+def push_victim_frames(matches: Sequence[Match]) -> None:
+    """``push_victim_frame`` for every match stepped with ``defer_victim_frame=True``.
+
+    The victims' range sensors of all the matches in one batched call (the same numbers as
+    one by one); what the lockstep runner and the batched training env do after each step.
+    """
+    for match, ranges in zip(matches, victim_ranges_batch([m.world for m in matches]),
+                             strict=True):
+        match.push_victim_frame(ranges)

@@ -11,10 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from advtest.envs.core import Match
+from advtest.envs.core import Match, push_victim_frames
 from advtest.envs.state_obs import observation_mode, state_observation
 from advtest.scenario.layout import Layout
-from advtest.sim.world import victim_ranges_batch
 from advtest.spaces import (
     ACTION_HIGH,
     ACTION_LOW,
@@ -104,10 +103,7 @@ def play_lockstep(
             else:
                 match.step(action, adv_actions, defer_victim_frame=True)
                 stepped.append(match)
-        # The victims' range sensors of every stepped match at once (the same numbers).
-        for match, ranges in zip(stepped, victim_ranges_batch([m.world for m in stepped]),
-                                 strict=True):
-            match.push_victim_frame(ranges)
+        push_victim_frames(stepped)
         for key, match in active:
             if match.done:
                 yield Finished(key, match)

@@ -45,12 +45,23 @@ HARDENED_CONDITIONS: dict[str, tuple[str, str]] = {
 }
 
 
+def victim_folder(victim: str) -> str:
+    """A victim's short name: its file stem, or ``module.factory`` for an import path.
+
+    Names ``advtest family``'s run folders and its conditions. (``Path("pkg.mod:make").stem``
+    would be ``pkg``: the import path keeps its own name.)
+    """
+    if ":" in victim and not victim.endswith((".zip", ".onnx")):
+        return victim.replace(":", ".")
+    return Path(victim).stem
+
+
 def family_condition(member: str, victim: str, first: bool) -> str:
     """An ``advtest family`` condition: ``member`` for its first victim, else ``member [victim]``.
 
-    ``victim`` is named by its file stem (``policies/victim_rl.zip`` -> ``victim_rl``).
+    ``victim`` is named as its run folder is (``policies/victim_rl.zip`` -> ``victim_rl``).
     """
-    return member if first else f"{member} [{Path(victim).stem}]"
+    return member if first else f"{member} [{victim_folder(victim)}]"
 
 
 def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -115,10 +126,8 @@ def adversary_provenance(adversary: str, adversary_sha256: str | None,
             # name a shipped kind, resolved against today's manifest.
             trained_victim_sha = entry.get("victim_sha256")
             if trained_victim_sha is None:
-                victim_file = {"hardened": "victim_hardened.zip"}.get(
-                    victim_kind, victim_kind if victim_kind.endswith(".zip") else
-                    f"{victim_kind}.zip")
-                trained_victim_sha = manifest.get(Path(victim_file).name, {}).get("sha256")
+                victim_file = SHIPPED_NAMES.get(victim_kind, Path(victim_kind).name)
+                trained_victim_sha = manifest.get(victim_file, {}).get("sha256")
             break
     else:
         meta_path = Path(adversary).parent / "meta.json"
