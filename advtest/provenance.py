@@ -114,3 +114,11 @@ def tracked_files_under(folder: Path) -> list[str]:
         existing = existing.parent
     out = _git(["ls-files", "--full-name", "--", str(folder)], existing)
     return [line for line in (out or "").splitlines() if line.strip()]
+
+
+def checkout_relative(path: str | Path) -> str:
+    """``path`` as a published report names it: relative to the checkout when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)

@@ -29,7 +29,7 @@ from typing import Any
 from advtest.commands.family import output_folder
 from advtest.estimate import Settings, importance_run, mc_estimate
 from advtest.harness.study import command_line, provenance
-from advtest.provenance import REPO_ROOT
+from advtest.provenance import checkout_relative
 
 PUBLISHED = Path("reports/search")
 SCRATCH = Path("runs/estimate-validate")
@@ -183,10 +183,7 @@ def validate_command(scenario: str, *, victim: str, adversary: str, episodes: in
             print(f"  seed {seed}: {100 * r['probability']:.3f}% [{100 * r['interval'][0]:.3f}%, "
                   f"{100 * r['interval'][1]:.3f}%] covers MC: {r['covers_mc']}", file=sys.stderr,
                   flush=True)
-    try:
-        shown = str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        shown = str(path)
+    shown = checkout_relative(path)  # as the published report names it
     extra: dict[str, Any] = {"reference_commands": [
         f"advtest estimate {shown} --victim {victim} --adversary {adversary} --method mc "
         f"--episodes {r['episodes']} --seed {r['seed']}" for r in reference["runs"]]}

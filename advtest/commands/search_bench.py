@@ -19,7 +19,7 @@ from typing import Any
 from advtest.commands.family import output_folder
 from advtest.harness.study import command_line, provenance
 from advtest.paths import DEFAULT_VICTIM
-from advtest.provenance import REPO_ROOT
+from advtest.provenance import checkout_relative
 from advtest.search_bench import (
     DEFAULT_METHODS,
     METHODS,
@@ -66,10 +66,7 @@ def search_bench_command(*, scenario: str = DEFAULT_SCENARIO, victim: str = DEFA
                                          "plays every episode (no worker processes)"}
     if commit is not None:
         extra["git_commit"] = commit
-    try:  # the published report names the scenario as in the checkout
-        shown = str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        shown = str(path)
+    shown = checkout_relative(path)  # as the published report names it
     results = {"setup": {"scenario": shown, "scenario_name": spec.name,
                          "scenario_sha256": spec.sha256, "victim": victim,
                          "adversary": adversary, "budget": budget, "seeds": seeds,
