@@ -833,9 +833,10 @@ def _ray_results(spec: RunSpec, chunks: list[int], address: str | None, workers:
             cause = getattr(exc, "cause", None)
             if isinstance(cause, RunError | RecordError):
                 raise RunError(str(cause)) from None
-            for ref in refs.values():
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
+            # The other chunks are left to finish (their results are dropped) rather than
+            # cancelled: ray.cancel racing a task's own completion aborts the driver process
+            # in Ray 2.x ("Check failed: it != submissible_tasks_.end()", ray-project/ray
+            # #54798), which killed the test session one run in four on a loaded 2-core box.
             raise RunError(
                 f"Ray failed while playing episodes {start}.."
                 f"{min(start + CHUNK, spec.episodes) - 1} ({_one_line(exc)}); the records "
