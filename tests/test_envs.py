@@ -338,3 +338,42 @@ def test_reward_scale_makes_the_papers_safety_terms_meaningful():
     assert SUCCESS_REWARD == 1.0 and COLLISION_REWARD == -1.0
     assert -COLLISION_REWARD + R_COLLISION == 0.0
     assert 20 * R_BLOCK == pytest.approx(-SUCCESS_REWARD)
+
+
+def test_alignment_bonus_is_paid_on_the_success_step_only():
+    # Training shaping outside R_V: with a bonus the rewards equal R_V's until the success step,
+    # which earns bonus x (1 - heading error / tolerance) more.
+    plain, shaped = ParkingEnv(), ParkingEnv(alignment_bonus=0.5)
+    parker = ScriptedParker()
+    obs, _ = plain.reset(seed=3)
+    shaped.reset(seed=3)
+    for _ in range(2000):
+        action, _ = parker.predict(obs, deterministic=True)
+        obs, r_plain, terminated, truncated, info = plain.step(action)
+        _, r_shaped, *_ = shaped.step(action)
+        if terminated or truncated:
+            break
+        assert r_shaped == r_plain
+    assert info["is_success"], "the scripted parker should park in nominal seed 3"
+    share = shaped.match.alignment_share()
+    assert 0.0 < share <= 1.0
+    assert share == pytest.approx(1 - math.radians(info["alignment_error_deg"])
+                                  / math.radians(NOMINAL.success.heading))
+    assert r_shaped - r_plain == pytest.approx(0.5 * share)
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf")])
+def test_alignment_bonus_must_be_finite_and_non_negative(bad):
+    with pytest.raises(ValueError, match="alignment_bonus"):
+        ParkingEnv(alignment_bonus=bad)
+
+
+def test_victim_config_shaping_terms_are_checked():
+    from advtest.train.victim import config_alignment_bonus
+
+    assert config_alignment_bonus({}) == 0.0
+    assert config_alignment_bonus({"shaping": {"alignment_bonus": 1}}) == 1.0
+    with pytest.raises(ValueError, match="unknown shaping terms"):
+        config_alignment_bonus({"shaping": {"alignment_bonnus": 1}})
+    with pytest.raises(ValueError, match="finite number"):
+        config_alignment_bonus({"shaping": {"alignment_bonus": -1}})

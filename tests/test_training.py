@@ -67,6 +67,21 @@ def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
     model = load_policy(str(out), victim_observation_space(), action_space())
     assert model.sha256 == sha256_of(out)
 
+    # Fine-tuning from those weights (--init) runs with the new config's PPO settings, not the
+    # ones saved in the zip, and states a shaping term in the manifest.
+    from stable_baselines3 import PPO
+
+    more = dict(TINY_VICTIM, shaping={"alignment_bonus": 0.5}, keep="last")
+    more["ppo"] = dict(TINY_VICTIM["ppo"], learning_rate=2e-5, clip_range=0.3)
+    tuned = tmp_path / "policies" / "tuned.zip"
+    assert commands.train_victim_command(_write(tmp_path / "tuned.yaml", more), tuned,
+                                         init=out, progress=False) == 0
+    kept = PPO.load(str(tuned), device="cpu")
+    assert kept.learning_rate == 2e-5 and kept.clip_range(1.0) == 0.3
+    assert kept.num_timesteps == PPO.load(str(out), device="cpu").num_timesteps + 512
+    method = read_manifest(tuned.parent)["tuned.zip"]["method"]
+    assert "alignment bonus of 0.5" in method["training_reward"]
+
 
 def test_adversary_training_smoke(tmp_path: Path, monkeypatch) -> None:
     from advtest.commands import train as commands

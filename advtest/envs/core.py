@@ -234,6 +234,12 @@ class Match:
     def _potential(self) -> float:
         return potential(*self.victim_errors())
 
+    def alignment_share(self) -> float:
+        """1 at zero heading error, falling linearly to 0 at the success tolerance."""
+        if self._tol_heading <= 0:
+            return 0.0
+        return max(0.0, 1.0 - self.victim_errors()[1] / self._tol_heading)
+
     def is_parked(self) -> bool:
         """Whether the victim is within the position, heading and speed tolerances."""
         distance, heading_error = self.victim_errors()

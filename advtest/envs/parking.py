@@ -34,11 +34,19 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         scenario: Scenario path, shipped scenario stem, ScenarioSpec or ``seed -> Layout``
             factory; default the shipped ``nominal`` scenario. ``reset(options={"scenario": ...})``
             switches it (spaces never change).
+        alignment_bonus: Training shaping outside R_V, default 0 (the reward is then R_V
+            exactly): a successful step earns ``alignment_bonus * Match.alignment_share()``
+            more, so parking square is worth up to ``1 + alignment_bonus`` rather than 1. The
+            success test is unchanged (it accepts the scenario's heading tolerance), and the
+            study's R_V, which a zero-sum adversary negates, never includes this term.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: ScenarioLike = "nominal") -> None:
+    def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0) -> None:
+        if not (alignment_bonus >= 0.0 and np.isfinite(alignment_bonus)):
+            raise ValueError(f"alignment_bonus must be a finite number >= 0, got {alignment_bonus!r}")
+        self.alignment_bonus = float(alignment_bonus)
         self.set_scenario(scenario)
         self.observation_space: gym.spaces.Box = victim_observation_space()
         self.action_space: gym.spaces.Box = action_space()
@@ -62,9 +70,12 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         if self.match is None:
             raise RuntimeError("call reset() before step()")
         outcome = self.match.step(checked_action(action))
+        reward = outcome.victim_reward
+        if self.alignment_bonus and outcome.termination == "success":
+            reward += self.alignment_bonus * self.match.alignment_share()
         return (
             self._observation(),
-            outcome.victim_reward,
+            reward,
             outcome.terminated,
             outcome.truncated,
             self.match.info(),

@@ -45,7 +45,12 @@ from advtest.envs.scenarios import ScenarioMixture, layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.seeding import episode_seed
 from advtest.progress import progress_bar
-from advtest.train.common import RunState, learn_remaining, periodic_callback
+from advtest.train.common import (
+    RunState,
+    learn_remaining,
+    periodic_callback,
+    ppo_hyperparameters,
+)
 
 # torch and stable-baselines3 are imported inside the training functions (evaluate_victim runs
 # without them); the planner teacher (rsplan, scipy) only when a config asks for it.
@@ -112,6 +117,18 @@ def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | N
         raise ValueError(f"scenario_weights names {unknown}, not scenarios of this config "
                          f"(its scenarios: {stems})")
     return [float(named.get(stem, 1.0)) for stem in stems]
+
+
+def config_alignment_bonus(cfg: dict[str, Any]) -> float:
+    """``shaping: {alignment_bonus: w}`` of a victim config (0 when absent: reward = R_V)."""
+    shaping = cfg.get("shaping") or {}
+    unknown = set(shaping) - {"alignment_bonus"}
+    if unknown:
+        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: ['alignment_bonus']")
+    value = float(shaping.get("alignment_bonus", 0.0))
+    if not (value >= 0.0 and np.isfinite(value)):
+        raise ValueError(f"shaping.alignment_bonus must be a finite number >= 0, got {value!r}")
+    return value
 
 
 def evaluate_members(predictor: Any, scenarios: list[str], episodes: int, seed: int,
@@ -423,7 +440,8 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     expert = teacher_factory(cfg.get("teacher"))
     rng = np.random.default_rng(seed)
     vec = make_vec_env(ParkingEnv, n_envs=cfg["n_envs"], seed=seed,
-                       env_kwargs={"scenario": env_scenario},
+                       env_kwargs={"scenario": env_scenario,
+                                   "alignment_bonus": config_alignment_bonus(cfg)},
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
 
     def evaluate_now(model: Any, phase: str) -> EvalResult:
@@ -435,7 +453,9 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
 
     bc_path = work / "bc.zip"
     if init is not None and state["phase"] == "start":
-        model = PPO.load(str(init), env=vec, device="cpu")
+        # The config's PPO settings, not those saved in the zip (SB3 would restore those).
+        model = PPO.load(str(init), env=vec, device="cpu",
+                         custom_objects=ppo_hyperparameters(cfg["ppo"]))
         state["phase"] = "ppo"
     elif bc_path.exists():
         model = PPO.load(str(bc_path), env=vec, device="cpu")
@@ -493,7 +513,8 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     ppo_cfg = cfg["ppo"]
     ckpt = work / "ppo_last.zip"
     if ckpt.exists():
-        model = PPO.load(str(ckpt), env=vec, device="cpu")
+        model = PPO.load(str(ckpt), env=vec, device="cpu",
+                         custom_objects=ppo_hyperparameters(ppo_cfg))
     ppo_done = int(state.get("ppo_steps", 0))
     base_steps = int(state["env_steps"]) - ppo_done
 
@@ -583,6 +604,10 @@ def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None,
                                f"demonstrations of {teacher}, " + (
                                    f"then {rounds} DAgger rounds of {bc['dagger_episodes']} "
                                    "episodes" if rounds else "no DAgger round"))
+    bonus = config_alignment_bonus(cfg)
+    if bonus:
+        method["training_reward"] = (f"R_V plus a success-step alignment bonus of {bonus:g} x "
+                                     "(1 - heading error / heading tolerance); not part of R_V")
     method.update({
         "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
         "ppo_steps_in_kept_weights": ppo_steps,
