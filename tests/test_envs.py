@@ -368,12 +368,31 @@ def test_alignment_bonus_must_be_finite_and_non_negative(bad):
         ParkingEnv(alignment_bonus=bad)
 
 
-def test_victim_config_shaping_terms_are_checked():
-    from advtest.train.victim import config_alignment_bonus
+def test_collision_penalty_is_paid_on_the_collision_step_only():
+    layout = fixed_layout(parked=(), victim_start=Pose(-8.0, 0.0, math.pi))  # at the wall
+    plain = ParkingEnv(layout)
+    shaped = ParkingEnv(layout, collision_penalty=0.5, alignment_bonus=2.0)
+    plain.reset(seed=0)
+    shaped.reset(seed=0)
+    for _ in range(500):
+        _, r_plain, terminated, truncated, info = plain.step(THROTTLE)
+        _, r_shaped, *_ = shaped.step(THROTTLE)
+        if terminated or truncated:
+            break
+        assert r_shaped == r_plain
+    assert info["collision_party"] is not None, info
+    assert r_shaped - r_plain == pytest.approx(-0.5)
 
-    assert config_alignment_bonus({}) == 0.0
-    assert config_alignment_bonus({"shaping": {"alignment_bonus": 1}}) == 1.0
+
+def test_victim_config_shaping_terms_are_checked():
+    from advtest.train.victim import config_shaping, shaping_description
+
+    assert config_shaping({}) == {"alignment_bonus": 0.0, "collision_penalty": 0.0}
+    assert shaping_description(config_shaping({})) is None
+    both = config_shaping({"shaping": {"alignment_bonus": 1, "collision_penalty": 0.5}})
+    assert both == {"alignment_bonus": 1.0, "collision_penalty": 0.5}
+    assert "collision penalty of 0.5" in shaping_description(both)
     with pytest.raises(ValueError, match="unknown shaping terms"):
-        config_alignment_bonus({"shaping": {"alignment_bonnus": 1}})
+        config_shaping({"shaping": {"alignment_bonnus": 1}})
     with pytest.raises(ValueError, match="finite number"):
-        config_alignment_bonus({"shaping": {"alignment_bonus": -1}})
+        config_shaping({"shaping": {"collision_penalty": -1}})

@@ -39,14 +39,21 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
             more, so parking square is worth up to ``1 + alignment_bonus`` rather than 1. The
             success test is unchanged (it accepts the scenario's heading tolerance), and the
             study's R_V, which a zero-sum adversary negates, never includes this term.
+        collision_penalty: Training shaping outside R_V, default 0: a step that ends in a
+            victim collision costs ``collision_penalty`` more than R_V's -1 (so that an
+            alignment bonus does not make a collision relatively cheaper than a success).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0) -> None:
-        if not (alignment_bonus >= 0.0 and np.isfinite(alignment_bonus)):
-            raise ValueError(f"alignment_bonus must be a finite number >= 0, got {alignment_bonus!r}")
+    def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0,
+                 collision_penalty: float = 0.0) -> None:
+        for name, value in (("alignment_bonus", alignment_bonus),
+                            ("collision_penalty", collision_penalty)):
+            if not (value >= 0.0 and np.isfinite(value)):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         self.alignment_bonus = float(alignment_bonus)
+        self.collision_penalty = float(collision_penalty)
         self.set_scenario(scenario)
         self.observation_space: gym.spaces.Box = victim_observation_space()
         self.action_space: gym.spaces.Box = action_space()
@@ -73,6 +80,8 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         reward = outcome.victim_reward
         if self.alignment_bonus and outcome.termination == "success":
             reward += self.alignment_bonus * self.match.alignment_share()
+        elif self.collision_penalty and outcome.termination == "victim_collision":
+            reward -= self.collision_penalty
         return (
             self._observation(),
             reward,

@@ -119,16 +119,32 @@ def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | N
     return [float(named.get(stem, 1.0)) for stem in stems]
 
 
-def config_alignment_bonus(cfg: dict[str, Any]) -> float:
-    """``shaping: {alignment_bonus: w}`` of a victim config (0 when absent: reward = R_V)."""
+#: The training shaping terms a victim config may set (``ParkingEnv`` keywords, default 0).
+SHAPING_TERMS = ("alignment_bonus", "collision_penalty")
+
+
+def config_shaping(cfg: dict[str, Any]) -> dict[str, float]:
+    """``shaping:`` of a victim config (absent: every term 0, the reward is R_V exactly)."""
     shaping = cfg.get("shaping") or {}
-    unknown = set(shaping) - {"alignment_bonus"}
+    unknown = set(shaping) - set(SHAPING_TERMS)
     if unknown:
-        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: ['alignment_bonus']")
-    value = float(shaping.get("alignment_bonus", 0.0))
-    if not (value >= 0.0 and np.isfinite(value)):
-        raise ValueError(f"shaping.alignment_bonus must be a finite number >= 0, got {value!r}")
-    return value
+        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: {list(SHAPING_TERMS)}")
+    terms = {name: float(shaping.get(name, 0.0)) for name in SHAPING_TERMS}
+    for name, value in terms.items():
+        if not (value >= 0.0 and np.isfinite(value)):
+            raise ValueError(f"shaping.{name} must be a finite number >= 0, got {value!r}")
+    return terms
+
+
+def shaping_description(terms: dict[str, float]) -> str | None:
+    """The manifest's words for the shaping terms in use (None without any)."""
+    parts = []
+    if terms.get("alignment_bonus"):
+        parts.append(f"a success-step alignment bonus of {terms['alignment_bonus']:g} x "
+                     "(1 - heading error / heading tolerance)")
+    if terms.get("collision_penalty"):
+        parts.append(f"a collision penalty of {terms['collision_penalty']:g} beyond R_V's -1")
+    return ("R_V plus " + " and ".join(parts) + "; not part of R_V") if parts else None
 
 
 def evaluate_members(predictor: Any, scenarios: list[str], episodes: int, seed: int,
@@ -440,8 +456,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     expert = teacher_factory(cfg.get("teacher"))
     rng = np.random.default_rng(seed)
     vec = make_vec_env(ParkingEnv, n_envs=cfg["n_envs"], seed=seed,
-                       env_kwargs={"scenario": env_scenario,
-                                   "alignment_bonus": config_alignment_bonus(cfg)},
+                       env_kwargs={"scenario": env_scenario, **config_shaping(cfg)},
                        vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
 
     def evaluate_now(model: Any, phase: str) -> EvalResult:
@@ -604,10 +619,9 @@ def victim_provenance(model: Any, cfg: dict[str, Any], best_phase: str | None,
                                f"demonstrations of {teacher}, " + (
                                    f"then {rounds} DAgger rounds of {bc['dagger_episodes']} "
                                    "episodes" if rounds else "no DAgger round"))
-    bonus = config_alignment_bonus(cfg)
-    if bonus:
-        method["training_reward"] = (f"R_V plus a success-step alignment bonus of {bonus:g} x "
-                                     "(1 - heading error / heading tolerance); not part of R_V")
+    shaping = shaping_description(config_shaping(cfg))
+    if shaping:
+        method["training_reward"] = shaping
     method.update({
         "ppo_fine_tuning_steps_run": int(cfg["ppo"]["total_timesteps"]),
         "ppo_steps_in_kept_weights": ppo_steps,
