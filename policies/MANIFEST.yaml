@@ -296,21 +296,21 @@ policies:
       then renamed to configs/victim_family.yaml, unchanged but for two comment lines, and the zip and
       its curve copied under the names above (policies/victim.zip stays the wave-2 victim)
   victim_rl.zip:
-    sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
+    sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 7481c47f81253eb9a53da61124b151c3f0150d0d
+    commit: 0db00d659158b57e42072d663c7b3705cf440a24
     env_version: 1
-    created: '2026-12-16T08:49:19+00:00'
+    created: '2026-12-16T11:31:39+00:00'
     role: victim
     env_id: advtest/Parking-v1
-    config: configs/victim_rl_stage2.yaml
-    command: advtest train victim --config configs/victim_rl_stage2.yaml --out policies/victim_rl.zip
-      --init policies/victim_rl.zip
-    env_steps: 1501184
-    wall_time_s: 2194.5
+    config: configs/victim_rl_stage3b.yaml
+    command: advtest train victim --config configs/victim_rl_stage3b.yaml --out policies/victim_rl.zip
+      --init policies/victim_rl_stage3_attempt.zip
+    env_steps: 1003520
+    wall_time_s: 808.5
     curve: reports/training/victim_rl_curve.csv
     scenarios:
     - scenarios/family/east_start.yaml
@@ -328,33 +328,33 @@ policies:
     eval_by_scenario:
       east_start:
         episodes: 200
-        success_rate: 0.99
+        success_rate: 0.995
         by_alignment:
-          front: 0.9821428571428571
-          rear: 1.0
-        alignment_error_deg: 3.867040123751981
-        reverse_changes: 0.515
+          front: 1.0
+          rear: 0.9886363636363636
+        alignment_error_deg: 1.5740291489467861
+        reverse_changes: 0.435
         terminations:
-          success: 198
-          timeout: 2
+          success: 199
+          victim_collision: 1
       end_slots:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.6269137368331887
-        reverse_changes: 0.46
+        alignment_error_deg: 0.7059363525866273
+        reverse_changes: 0.485
         terminations:
           success: 200
       narrow_aisle:
         episodes: 200
         success_rate: 0.99
         by_alignment:
-          front: 0.9910714285714286
-          rear: 0.9886363636363636
-        alignment_error_deg: 5.292172095772855
-        reverse_changes: 1.505
+          front: 1.0
+          rear: 0.9772727272727273
+        alignment_error_deg: 3.0337589628147112
+        reverse_changes: 0.455
         terminations:
           success: 198
           victim_collision: 2
@@ -364,7 +364,7 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.3409999573347
+        alignment_error_deg: 0.9337243118556904
         reverse_changes: 0.49
         terminations:
           success: 200
@@ -374,29 +374,28 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.7463477788439654
-        reverse_changes: 0.49
+        alignment_error_deg: 0.7925579504108066
+        reverse_changes: 0.455
         terminations:
           success: 200
       south_standard:
         episodes: 200
-        success_rate: 0.98
+        success_rate: 1.0
         by_alignment:
-          front: 0.9642857142857143
+          front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.839804434393252
-        reverse_changes: 0.54
+        alignment_error_deg: 1.049819662679486
+        reverse_changes: 0.44
         terminations:
-          success: 196
-          timeout: 4
+          success: 200
       two_rows_any:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.6556499063811647
-        reverse_changes: 0.935
+        alignment_error_deg: 1.1727933465382523
+        reverse_changes: 0.47
         terminations:
           success: 200
       wide_slots:
@@ -405,8 +404,8 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.4724426755963678
-        reverse_changes: 0.45
+        alignment_error_deg: 0.8103262265286517
+        reverse_changes: 0.44
         terminations:
           success: 200
       nominal:
@@ -415,29 +414,29 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.467157988219733
-        reverse_changes: 0.44
+        alignment_error_deg: 0.6439812158200182
+        reverse_changes: 0.485
         terminations:
           success: 200
       two_rows:
         episodes: 200
-        success_rate: 0.99
+        success_rate: 0.98
         by_alignment:
-          front: 0.979381443298969
+          front: 0.9587628865979382
           rear: 1.0
-        alignment_error_deg: 3.445745668023303
-        reverse_changes: 0.515
+        alignment_error_deg: 1.792834798711013
+        reverse_changes: 0.53
         terminations:
-          success: 198
-          victim_collision: 2
+          success: 196
+          victim_collision: 4
       adjacent_exit:
         episodes: 200
         success_rate: 1.0
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 3.000190945551935
-        reverse_changes: 0.44
+        alignment_error_deg: 0.41020798177723
+        reverse_changes: 0.445
         terminations:
           success: 200
       both_sides_exit:
@@ -446,22 +445,25 @@ policies:
         by_alignment:
           front: 1.0
           rear: 1.0
-        alignment_error_deg: 2.8915900825365464
-        reverse_changes: 0.44
+        alignment_error_deg: 0.3799713198166751
+        reverse_changes: 0.45
         terminations:
           success: 200
     net_arch:
     - 256
     - 256
     training: 'imitation then PPO: victim v2''s behaviour-cloned weights (policies/victim_family.zip),
-      PPO stage 1 (configs/victim_rl.yaml, 1,001,472 steps), PPO stage 2 (configs/victim_rl_stage2.yaml,
-      1,501,184 steps, this entry''s command, run at the commit where policies/victim_rl.zip was stage
-      1)'
+      PPO stage 1 (configs/victim_rl.yaml, 1,001,472 steps), stage 2 (configs/victim_rl_stage2.yaml, 1,501,184
+      steps), the stage-3 attempt (configs/victim_rl_stage3.yaml, 1,003,520 steps, alignment bonus 1),
+      stage 3b (configs/victim_rl_stage3b.yaml, 1,003,520 steps, this entry''s command); stages 3 and
+      3b trained on R_V plus the shaping terms of their configs'
     method:
-      init: policies/victim_rl.zip at commit 7481c47 (stage 1, sha256 ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820)
-      ppo_fine_tuning_steps_run: 1500000
-      ppo_steps_in_kept_weights: 2502656
-      kept_checkpoint: the last weights, after 2502656 PPO steps
+      init: policies/victim_rl_stage3_attempt.zip (the stage-3 attempt, sha256 6ad0e840f1bcb40c7954e0abf58832d592bc9bd783ec4b60f0b71d073dba5c58)
+      training_reward: R_V plus a success-step alignment bonus of 0.5 x (1 - heading error / heading tolerance)
+        and a collision penalty of 1 beyond R_V's -1; not part of R_V
+      ppo_fine_tuning_steps_run: 1000000
+      ppo_steps_in_kept_weights: 4509696
+      kept_checkpoint: the last weights, after 4509696 PPO steps
     stage_1:
       sha256: ccd448e90cc4029ea45b9b074d6fe332d7b52330eec3879de856cae16b102820
       commit: 45e0320a419c66256e37013b6c17f6c18b37798e
@@ -471,6 +473,30 @@ policies:
       env_steps: 1001472
       wall_time_s: 1291.2
       curve: reports/training/victim_rl_stage1_curve.csv
+    stage_2:
+      sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
+      commit: 7481c47f81253eb9a53da61124b151c3f0150d0d
+      config: configs/victim_rl_stage2.yaml
+      command: advtest train victim --config configs/victim_rl_stage2.yaml --out policies/victim_rl.zip
+        --init policies/victim_rl.zip
+      env_steps: 1501184
+      wall_time_s: 2194.5
+      curve: reports/training/victim_rl_stage2_curve.csv
+      ppo_steps_in_kept_weights: 2502656
+    stage_3_attempt:
+      sha256: 6ad0e840f1bcb40c7954e0abf58832d592bc9bd783ec4b60f0b71d073dba5c58
+      commit: b5dfadf693e954ea8eecd27e8ab358ad5bca9a7b
+      config: configs/victim_rl_stage3.yaml
+      command: advtest train victim --config configs/victim_rl_stage3.yaml --out policies/victim_rl.zip
+        --init policies/victim_rl.zip
+      env_steps: 1003520
+      wall_time_s: 806.5
+      curve: reports/training/victim_rl_stage3_attempt_curve.csv
+      ppo_steps_in_kept_weights: 3506176
+      training_reward: R_V plus a success-step alignment bonus of 1 x (1 - heading error / heading tolerance);
+        not part of R_V
+      file: 'policies/victim_rl.zip in the training checkout, copied to policies/victim_rl_stage3_attempt.zip
+        there (not shipped: its ship rule failed, narrow_aisle 95.5% [94.0, 96.6] over 1000 episodes)'
   adversary_zero_sum_family.zip:
     sha256: ee875809c1ad66dfc40062efabf7164f822bc36696eac1c53e91a5c12664ab1f
     algorithm: PPO
@@ -526,10 +552,16 @@ policies:
     env_steps: 50000
     cited_steps: 200000
     budget_steps: 50000
-    budget_reason: 'a quarter of the cited 2e5 steps: a 1500-step run on this 2-core machine, niced beside another training run, measured 12.3 steps/s (`python examples/highway_env/train_her_sac.py --measure 1500`), and the run had about 70 minutes; 2e5 steps would take about 4.5 hours here. Train with `--steps 200000` for the cited budget.'
+    budget_reason: 'a quarter of the cited 2e5 steps: a 1500-step run on this 2-core machine, niced beside
+      another training run, measured 12.3 steps/s (`python examples/highway_env/train_her_sac.py --measure
+      1500`), and the run had about 70 minutes; 2e5 steps would take about 4.5 hours here. Train with
+      `--steps 200000` for the cited budget.'
     stopped_by_deadline: false
     wall_time_s: 4203.6
-    note: 'trained by the run started at commit e746632 (same training code); its evaluation stopped on the shipped-name check (no manifest entry yet), so this entry and the evaluation are from the same command rerun at the commit above, which resumed the 50000-step checkpoint (runs/highway_her_sac) and trained no further step'
+    note: trained by the run started at commit e746632 (same training code); its evaluation stopped on
+      the shipped-name check (no manifest entry yet), so this entry and the evaluation are from the same
+      command rerun at the commit above, which resumed the 50000-step checkpoint (runs/highway_her_sac)
+      and trained no further step
     hyperparameters:
       sac:
         buffer_size: 1000000
