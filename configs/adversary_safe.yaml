@@ -17,8 +17,8 @@ vec_env: batched
 n_envs: 32
 net_arch: [128, 128]
 select:
-  max_collisions_env: 0.0576     # max(0.4 x 0.144, 0.05): zero-sum eval_500 collisions_env 0.144
-  max_block_time_steps: 1.2945   # max(0.25 x 5.178, 1): zero-sum eval_500 block_time_steps 5.178
+  max_collisions_env: 0.05           # max(0.4 x 0.048, 0.05): zero-sum eval_500 collisions_env 0.048
+  max_block_time_steps: 1.756        # max(0.25 x 7.024, 1): zero-sum eval_500 block_time_steps 7.024
 ppo:
   total_timesteps: 200000
   learning_rate: 0.0003

@@ -37,14 +37,14 @@ policies:
       ppo_steps_in_kept_weights: 100000
       kept_checkpoint: ppo after 100000 PPO steps
   adversary_zero_sum.zip:
-    sha256: a7c919bc5cf1152ba79c102c721875260263d8079808f7c92338658a14fd76e6
+    sha256: b070ac08bd1d4507dda60a03074d75a350f91786a83da360a936134cd351a382
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: e017c552fd78918787b52ced0cef6eda631a12b4
+    commit: c6f58d0e9d1b645b33b604cf895dd69b59964c1d
     env_version: 1
-    created: '2026-12-16T09:00:39+00:00'
+    created: '2026-12-16T11:37:24+00:00'
     role: adversary
     reward: zero-sum
     env_id: advtest/AdversarialParking-v1
@@ -52,26 +52,26 @@ policies:
     command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum.yaml --victim
       victim_rl --scenario adjacent_exit --out policies/adversary_zero_sum.zip
     victim: victim_rl
-    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
+    victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     scenario: adjacent_exit
     kept_checkpoint:
-      env_steps: 200000
+      env_steps: 300000
       rule: lowest victim success among the periodic evaluations
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 300000
     init: null
-    wall_time_s: 613.4
+    wall_time_s: 77.3
     curve: reports/training/adversary_zero_sum_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.014
-      adversary_victim_contact_rate: 0.97
-      victim_collision_rate: 0.986
-      collisions_all: 1.12
-      collisions_env: 0.144
-      block_time_steps: 5.178
+      victim_success: 0.054
+      adversary_victim_contact_rate: 0.922
+      victim_collision_rate: 0.946
+      collisions_all: 0.974
+      collisions_env: 0.048
+      block_time_steps: 7.024
       timeout_rate: 0.0
   adversary_safe.zip:
     sha256: 911d3e90c381965d998db6ee9149c677303ccb9df1d52f3cf9fdaf6d09b3cd2f
