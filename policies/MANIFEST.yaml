@@ -74,14 +74,14 @@ policies:
       block_time_steps: 7.024
       timeout_rate: 0.0
   adversary_safe.zip:
-    sha256: 911d3e90c381965d998db6ee9149c677303ccb9df1d52f3cf9fdaf6d09b3cd2f
+    sha256: a99fbd630bb54429f99a90914c193caf3cd3887635cc4357cf0c1a6153136c0a
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 1d0b870444e7d6d422967041bc7d408d1c52e28c
+    commit: 8fc29ef0748645cccc18b989683259d755a70fbe
     env_version: 1
-    created: '2026-12-16T09:04:52+00:00'
+    created: '2026-12-16T11:39:42+00:00'
     role: adversary
     reward: safe
     env_id: advtest/AdversarialParking-v1
@@ -89,27 +89,27 @@ policies:
     command: advtest train adversary --reward safe --config configs/adversary_safe.yaml --victim victim_rl
       --scenario adjacent_exit --out policies/adversary_safe.zip --init policies/adversary_zero_sum.zip
     victim: victim_rl
-    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
+    victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     scenario: adjacent_exit
     kept_checkpoint:
-      env_steps: 200000
-      rule: 'last checkpoint: no periodic evaluation was within collisions_env <= 0.0576 and block_time_steps
-        <= 1.2945'
+      env_steps: 160000
+      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.05 and block_time_steps
+        <= 1.756
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 200000
     init: policies/adversary_zero_sum.zip
-    wall_time_s: 186.2
+    wall_time_s: 58.3
     curve: reports/training/adversary_safe_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.278
-      adversary_victim_contact_rate: 0.72
-      victim_collision_rate: 0.722
-      collisions_all: 0.74
-      collisions_env: 0.008
-      block_time_steps: 1.574
+      victim_success: 0.24
+      adversary_victim_contact_rate: 0.76
+      victim_collision_rate: 0.76
+      collisions_all: 0.84
+      collisions_env: 0.076
+      block_time_steps: 0.0
       timeout_rate: 0.0
   victim_family.zip:
     sha256: 71b7d094e998472e9ad35ff9eed087aa3d7c0ab979e19bb263288e70b7708fce
