@@ -498,14 +498,14 @@ policies:
       file: 'policies/victim_rl.zip in the training checkout, copied to policies/victim_rl_stage3_attempt.zip
         there (not shipped: its ship rule failed, narrow_aisle 95.5% [94.0, 96.6] over 1000 episodes)'
   adversary_zero_sum_family.zip:
-    sha256: ee875809c1ad66dfc40062efabf7164f822bc36696eac1c53e91a5c12664ab1f
+    sha256: 0131e815884526dc69bed1fd1d0ad58e17e95b5e1d4d85a6cb2512173fa69b55
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 49e4da70d0f7de3bf4ec6c70b0b26278b7ded326
+    commit: 8fc29ef0748645cccc18b989683259d755a70fbe
     env_version: 1
-    created: '2026-12-16T09:40:29+00:00'
+    created: '2026-12-16T11:41:34+00:00'
     role: adversary
     reward: zero-sum
     env_id: advtest/AdversarialParking-v1
@@ -513,27 +513,27 @@ policies:
     command: advtest train adversary --reward zero-sum --config configs/adversary_zero_sum_family.yaml
       --victim victim_rl --scenario scenarios/attack_family --out policies/adversary_zero_sum_family.zip
     victim: victim_rl
-    victim_sha256: 612bc14e68e9bd1219c5757935c27cdd08201daf896975c6ddcb917bf420e054
+    victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     scenario: scenarios/attack_family
     kept_checkpoint:
-      env_steps: 450016
+      env_steps: 350016
       rule: lowest victim success among the periodic evaluations
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 600000
     init: null
-    wall_time_s: 1117.3
+    wall_time_s: 170.5
     curve: reports/training/adversary_zero_sum_family_curve.csv
     net_arch:
     - 128
     - 128
     eval_500:
-      victim_success: 0.05
-      adversary_victim_contact_rate: 0.922
-      victim_collision_rate: 0.948
-      collisions_all: 1.246
-      collisions_env: 0.314
-      block_time_steps: 21.146
-      timeout_rate: 0.002
+      victim_success: 0.042
+      adversary_victim_contact_rate: 0.958
+      victim_collision_rate: 0.958
+      collisions_all: 1.514
+      collisions_env: 0.546
+      block_time_steps: 5.674
+      timeout_rate: 0.0
   highway_her_sac.zip:
     sha256: a7e1057a07795e84b07fc711bb50cc020e3f3ab5b423bd3b1d24b55b6ab08937
     algorithm: SAC
