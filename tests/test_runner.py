@@ -71,6 +71,20 @@ def test_resume_after_interruption_gives_the_uninterrupted_records(
     assert _lines(tmp_path / "episodes.jsonl") == lines
 
 
+def test_a_resume_that_replays_nothing_reports_the_runs_wall_time(tmp_path: Path) -> None:
+    spec = RunSpec(ADJ, "scripted", "random", episodes=CHUNK, seed=3)
+    first = execute(spec, tmp_path, workers=1, progress=False)
+    run_file = json.loads((tmp_path / "run.json").read_text())
+    assert run_file["wall_time_s"] == pytest.approx(first.wall_time_s, abs=1e-3)
+    again = execute(spec, tmp_path, resume=True, progress=False)
+    assert again.resumed_from == CHUNK
+    assert again.wall_time_s >= first.wall_time_s - 1e-3  # not the resume's few milliseconds
+    # A fresh (not resumed) run over the same folder times itself only.
+    (tmp_path / "run.json").write_text(json.dumps({**run_file, "wall_time_s": 1e6}))
+    fresh = execute(spec, tmp_path, workers=1, progress=False)
+    assert fresh.wall_time_s < 1e5
+
+
 def test_resume_refuses_records_of_another_run(reference: Path, tmp_path: Path) -> None:
     (tmp_path / "episodes.jsonl").write_text(reference.read_text(encoding="utf-8"))
     with pytest.raises(RunError, match="another run"):

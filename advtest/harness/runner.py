@@ -423,6 +423,8 @@ def _existing_prefix(path: Path, spec: RunSpec, scenario_sha: str) -> list[Episo
 
 #: The file in ``--out`` that names a run's inputs, so that ``--resume`` can refuse others.
 RUN_FILE = "run.json"
+#: The key of ``run.json`` that holds a complete run's wall time over all its sessions.
+WALL_TIME_KEY = "wall_time_s"
 #: The lock file in ``--out``, held for the whole run.
 LOCK_FILE = ".advtest.lock"
 
@@ -593,6 +595,7 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     except OSError:
         pass  # missing (or a dangling link): written below
     done: list[EpisodeRecord] = []
+    earlier_s = 0.0  # wall time of the sessions whose records a resume keeps
     if resume and path.exists():
         before = _read_run_file(out / RUN_FILE)
         if before is not None:
@@ -601,6 +604,8 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
                 raise RunError(f"{out}: cannot resume: {'; '.join(changes)}; resume with the "
                                "run's own inputs, or use another --out")
         done = _existing_prefix(path, spec, scenario_sha)
+        if done and before is not None:
+            earlier_s = float(before.get(WALL_TIME_KEY) or 0.0)
     try:
         _write_json_atomic(out / RUN_FILE, inputs)
         # Rewrite the verified prefix (drops a torn last line or a partial tail).
@@ -636,8 +641,15 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     finally:
         handle.close()
         bar.close()
+    wall_s = earlier_s + time.time() - start_time
+    try:
+        # Complete: the run file also keeps the wall time of every session that played it, so
+        # that a resume which replays nothing reports the run's time, not its own.
+        _write_json_atomic(out / RUN_FILE, {**inputs, WALL_TIME_KEY: round(wall_s, 3)})
+    except OSError as exc:
+        raise RunError(f"{out}: cannot write results: {exc.strerror or exc}") from None
     # The shas of what was loaded (None for given predictors and for random/scripted agents).
-    return RunOutcome(spec, records, time.time() - start_time, policies.victim_sha256,
+    return RunOutcome(spec, records, wall_s, policies.victim_sha256,
                       policies.adversary_sha256, scenario_sha, resumed_from)
 
 
