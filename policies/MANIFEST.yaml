@@ -586,3 +586,41 @@ policies:
       crash_rate: 0.015
       mean_steps: 20.68
       deterministic: true
+  adversary_safe_family.zip:
+    sha256: d5b7296ff1f28932ce8fa967e6fe9e45fa3c6972ec891521967e2e3634584158
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: ebf3288ff8b591ec9994a42ecbb594acfd21c47c
+    env_version: 1
+    created: '2026-12-16T11:59:47+00:00'
+    role: adversary
+    reward: safe
+    env_id: advtest/AdversarialParking-v1
+    config: configs/adversary_safe_family.yaml
+    command: advtest train adversary --reward safe --config configs/adversary_safe_family.yaml --victim
+      victim_rl --scenario scenarios/attack_family --out policies/adversary_safe_family.zip --init policies/adversary_zero_sum_family.zip
+    victim: victim_rl
+    victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
+    scenario: scenarios/attack_family
+    kept_checkpoint:
+      env_steps: 140000
+      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.2184 and block_time_steps
+        <= 1.4185
+      exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
+    env_steps: 400000
+    init: policies/adversary_zero_sum_family.zip
+    wall_time_s: 123.9
+    curve: reports/training/adversary_safe_family_curve.csv
+    net_arch:
+    - 128
+    - 128
+    eval_500:
+      victim_success: 0.05
+      adversary_victim_contact_rate: 0.946
+      victim_collision_rate: 0.95
+      collisions_all: 0.958
+      collisions_env: 0.0
+      block_time_steps: 1.552
+      timeout_rate: 0.0
