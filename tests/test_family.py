@@ -23,7 +23,8 @@ def test_family_plays_every_member_for_every_victim(tmp_path):
     results = family_command(victims=["scripted", "random"], family=family, episodes=2, seed=3,
                              workers=1, backend="local", out=tmp_path / "out", resume=False,
                              address=None, progress=False)
-    assert list(results["conditions"]) == ["narrow_aisle", "north_standard",
+    # Several victims: every condition names its victim (the first one too).
+    assert list(results["conditions"]) == ["narrow_aisle [scripted]", "north_standard [scripted]",
                                            "narrow_aisle [random]", "north_standard [random]"]
     assert all(c["episodes"] == 2 and c["adversary"] == "none"
                for c in results["conditions"].values())

@@ -109,9 +109,9 @@ def family_command(*, victims: list[str], family: Path = FAMILY, episodes: int, 
         extra["git_commit"] = commit
     conditions: dict[str, Any] = {}
     records: dict[str, Any] = {}
-    for k, victim in enumerate(victims):
+    for victim in victims:
         for path in files:
-            name = family_condition(path.stem, victim, k == 0)
+            name = family_condition(path.stem, victim, len(victims) > 1)
             spec = RunSpec(str(path), victim, "none", episodes, seed)
             outcome = execute(spec, out / victim_folder(victim) / path.stem, workers=workers,
                               backend=backend, resume=resume, address=address,

@@ -56,12 +56,18 @@ def victim_folder(victim: str) -> str:
     return Path(victim).stem
 
 
-def family_condition(member: str, victim: str, first: bool) -> str:
-    """An ``advtest family`` condition: ``member`` for its first victim, else ``member [victim]``.
+def family_condition(member: str, victim: str, labelled: bool) -> str:
+    """An ``advtest family`` condition: ``member [victim]`` when a run has several victims
+    (``labelled``), else ``member``.
 
     ``victim`` is named as its run folder is (``policies/victim_rl.zip`` -> ``victim_rl``).
     """
-    return member if first else f"{member} [{victim_folder(victim)}]"
+    return f"{member} [{victim_folder(victim)}]" if labelled else member
+
+
+def family_member(condition: str) -> str:
+    """The member of an ``advtest family`` condition (:func:`family_condition` undone)."""
+    return condition.split(" [", 1)[0]
 
 
 def provenance(command: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
