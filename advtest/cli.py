@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import _thread
 import argparse
+import contextlib
 import os
 import signal
 import sys
@@ -462,5 +463,28 @@ def _dispatch(args: argparse.Namespace) -> int:
     raise AssertionError(args.command)
 
 
+def entry() -> None:
+    """The ``advtest`` console script (and ``python -m advtest.cli``): :func:`main`, then exit.
+
+    After an interruption (exit 130 or 143: the records so far are flushed, the worker processes
+    told to stop) the process ends at once rather than through the interpreter's shutdown, which
+    joins the process pool's manager thread: SIGTERM during the pool's start could leave a worker
+    that never takes its stop sentinel, and the run then hung at exit (1 in 10 under load in
+    the fault matrix). Workers die with their parent (``die_with_parent``); a local Ray instance
+    is shut down first.
+    """
+    code = main()
+    if code in (130, 143):
+        ray = sys.modules.get("ray")
+        if ray is not None and getattr(ray, "is_initialized", lambda: False)():
+            with contextlib.suppress(Exception):
+                ray.shutdown()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
