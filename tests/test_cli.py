@@ -114,6 +114,13 @@ def test_validate_ok_exits_0(capsys: pytest.CaptureFixture) -> None:
     assert code == 0, err
 
 
+def test_validate_takes_a_shipped_stem_as_run_does(capsys: pytest.CaptureFixture) -> None:
+    code, err = _run(["validate", "nominal"], capsys)
+    assert code == 0, err
+    code, err = _run(["validate", "no_such_scenario"], capsys)
+    assert code == 1 and "no_such_scenario: no such file" in err
+
+
 def test_subprocess_exit_codes_and_no_traceback(tmp_path: Path, blocker: Path) -> None:
     """The console entry point end to end: one usage error, two invalid inputs."""
     cases = [

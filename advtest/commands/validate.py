@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
+from advtest.paths import resolve_scenario
 from advtest.scenario.errors import ScenarioError
 from advtest.scenario.loader import find_scenarios, load_scenario
 
@@ -22,7 +23,8 @@ def validate_command(
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
 ) -> int:
-    """Validate scenario files and folders (folders: every ``*.yaml``/``*.yml`` inside).
+    """Validate scenario files and folders (folders: every ``*.yaml``/``*.yml`` inside), or
+    shipped scenarios by stem (``nominal``).
 
     Prints ``OK path`` per valid file to ``stdout`` and one located line per problem to
     ``stderr``. Also samples each valid scenario once (seed 0) to prove it is drawable.
@@ -36,6 +38,8 @@ def validate_command(
     checked = 0
     for entry in paths:
         path = Path(entry)
+        if not path.exists() and resolve_scenario(entry).is_file():
+            path = resolve_scenario(entry)  # a shipped scenario's stem, as `advtest run` takes
         if not path.exists():
             print(f"{entry}: no such file", file=err)
             status = 1
