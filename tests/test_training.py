@@ -59,7 +59,9 @@ def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
     entry = read_manifest(out.parent)["victim.zip"]
     assert entry["sha256"] == sha256_of(out)
     assert entry["env_steps"] > 512 and entry["role"] == "victim"
-    assert (tmp_path / "curves" / "victim_curve.svg").exists()
+    # Not a shipped policy: its curve goes beside --out, nothing under reports/training.
+    assert (out.parent / "victim_curve.svg").exists() and entry["curve"] == str(out.parent / "victim_curve.csv")
+    assert not (tmp_path / "curves").exists()
     # A rerun resumes a finished run: no training, the same weights.
     before = sha256_of(out.with_suffix(".work") / "best.zip")
     assert commands.train_victim_command(config, out, progress=False) == 0
@@ -147,7 +149,7 @@ def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
     assert entry["sha256"] == sha256_of(out) and entry["method"] == "dagger"
     assert entry["against"] == ["random", "none"] and entry["env_steps"] > 0
     assert set(entry["eval_4"]) == {"random", "none"}
-    rows = (tmp_path / "curves" / "hardened_curve.csv").read_text().splitlines()
+    rows = (out.parent / "hardened_curve.csv").read_text().splitlines()
     assert rows[0].startswith("round,")
     assert [r.split(",")[0] for r in rows[1:]] == ["init", "0", "1"]
     work = out.with_suffix(".work")
@@ -158,7 +160,7 @@ def test_dagger_hardening_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
                                           progress=False) == 0
     assert sha256_of(work / "best.zip") == before
     assert len((work / "curve.csv").read_text().splitlines()) == len(rows)
-    assert (tmp_path / "curves" / "hardened_curve.svg").exists()
+    assert (out.parent / "hardened_curve.svg").exists() and not (tmp_path / "curves").exists()
 
 
 @pytest.mark.skipif(not shipped_policy_path("victim_hardened").exists(),
@@ -229,7 +231,7 @@ def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
     entry = read_manifest(tmp_path)["ppo_hardened.zip"]
     assert entry["method"] == "ppo" and entry["env_steps"] == 256
     assert set(entry["eval_2"]) == {"random", "none"}
-    assert (tmp_path / "curves" / "ppo_hardened_curve.csv").exists()
+    assert (out.parent / "ppo_hardened_curve.csv").exists() and not (tmp_path / "curves").exists()
 
 
 def test_family_imitation_resumes_after_a_stop_during_a_fit(tmp_path: Path, monkeypatch) -> None:
@@ -266,3 +268,12 @@ def test_family_imitation_resumes_after_a_stop_during_a_fit(tmp_path: Path, monk
     assert played == []  # both rounds' episodes were on disk
     assert resumed["env_steps"] == reference["env_steps"]
     assert resumed["eval_by_scenario"].keys() == {"north_standard", "nominal"}
+
+
+def test_curves_of_shipped_policies_go_to_reports_and_others_beside_out(tmp_path) -> None:
+    from advtest.commands.train import curve_dir
+    from advtest.paths import policies_dir
+    from advtest.train import curves
+
+    assert curve_dir(policies_dir() / "adversary_zero_sum.zip") == curves.DEFAULT_OUT
+    assert curve_dir(tmp_path / "mine" / "adversary.zip") == tmp_path / "mine"

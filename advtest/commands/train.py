@@ -14,7 +14,7 @@ from typing import Any
 
 from advtest.attack import victim_sha256
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
-from advtest.paths import resolve_config
+from advtest.paths import policies_dir, resolve_config
 from advtest.train import curves  # curves.DEFAULT_OUT read at call time (tests point it away)
 from advtest.train.adversary import train_adversary
 from advtest.train.curves import (
@@ -29,10 +29,19 @@ from advtest.train.manifest import require_clean_for, write_manifest_entry
 from advtest.train.victim import train_victim
 
 
+def curve_dir(out: Path) -> Path:
+    """Where a training run's curve files go: ``reports/training`` for a shipped policy (an
+    ``--out`` in the checkout's ``policies/``), else beside ``--out``, so that training a
+    policy of one's own writes nothing outside ``--out``'s folder."""
+    if out.resolve().parent == policies_dir().resolve():
+        return curves.DEFAULT_OUT
+    return out.parent
+
+
 def _point_curve_at_published(summary: dict[str, Any], out: Path) -> Path:
     """Rewrite ``summary["curve"]`` (the run's work CSV) to the published one; return the former."""
     work_curve = Path(summary["curve"])
-    summary["curve"] = str(published_csv(out.stem))
+    summary["curve"] = str(published_csv(out.stem, curve_dir(out)))
     return work_curve
 
 
@@ -52,7 +61,7 @@ def train_victim_command(config: Path, out: Path, init: Path | None = None,
         "command": command,
         **summary,
     })
-    publish_victim_curve(work_curve, curves.DEFAULT_OUT, name=out.stem,
+    publish_victim_curve(work_curve, curve_dir(out), name=out.stem,
                          scenarios=len(summary.get("scenarios") or [None]))
     evals = summary.get("eval_by_scenario") or {"nominal": summary["eval_nominal_1000"]}
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...); success over fixed-seed episodes:")
@@ -77,7 +86,7 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
         "command": command, "victim": victim, "victim_sha256": trained_against,
         "scenario": scenario, **summary})
-    publish_adversary_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
+    publish_adversary_curve(work_curve, curve_dir(out), name=out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 
@@ -97,9 +106,9 @@ def harden_victim_command(init: Path | None, against: str, out: Path, *,
                    f"--out {out}",
         **summary})
     if summary.get("method") == "dagger":
-        publish_hardening_curve(work_curve, curves.DEFAULT_OUT, name=out.stem)
+        publish_hardening_curve(work_curve, curve_dir(out), name=out.stem)
     else:  # the PPO run's curve has no figure of its own
-        copy_curve_csv(work_curve, curves.DEFAULT_OUT, out.stem)
+        copy_curve_csv(work_curve, curve_dir(out), out.stem)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 
