@@ -38,8 +38,9 @@ def validate_command(
     checked = 0
     for entry in paths:
         path = Path(entry)
-        if not path.exists() and resolve_scenario(entry).is_file():
-            path = resolve_scenario(entry)  # a shipped scenario's stem, as `advtest run` takes
+        if not path.exists():
+            shipped = resolve_scenario(entry)  # a shipped scenario's stem, as `advtest run` takes
+            path = shipped if shipped.is_file() else path
         if not path.exists():
             print(f"{entry}: no such file", file=err)
             status = 1

@@ -5,6 +5,7 @@ Spaces and the action's meaning are defined in ``advtest.spaces``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -20,8 +21,26 @@ from advtest.spaces import (
     victim_observation_space,
 )
 
-__all__ = ["ACTION_HIGH", "ACTION_LOW", "ParkingEnv", "action_space", "checked_action",
-           "victim_observation_space"]
+__all__ = ["ACTION_HIGH", "ACTION_LOW", "SHAPING_TERMS", "ParkingEnv", "action_space",
+           "checked_action", "checked_shaping", "victim_observation_space"]
+
+
+#: The training shaping terms outside R_V (``ParkingEnv`` keywords, each default 0).
+SHAPING_TERMS = ("alignment_bonus", "collision_penalty")
+
+
+def checked_shaping(terms: Mapping[str, Any] | None, where: str = "") -> dict[str, float]:
+    """Every shaping term as a float (absent: 0); ValueError on an unknown name or a value
+    that is not a finite number >= 0 (named ``where + name`` in the message)."""
+    terms = terms or {}
+    unknown = set(terms) - set(SHAPING_TERMS)
+    if unknown:
+        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: {list(SHAPING_TERMS)}")
+    checked = {name: float(terms.get(name, 0.0)) for name in SHAPING_TERMS}
+    for name, value in checked.items():
+        if not (value >= 0.0 and np.isfinite(value)):
+            raise ValueError(f"{where}{name} must be a finite number >= 0, got {value!r}")
+    return checked
 
 
 class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
@@ -48,12 +67,10 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
 
     def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0,
                  collision_penalty: float = 0.0) -> None:
-        for name, value in (("alignment_bonus", alignment_bonus),
-                            ("collision_penalty", collision_penalty)):
-            if not (value >= 0.0 and np.isfinite(value)):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        self.alignment_bonus = float(alignment_bonus)
-        self.collision_penalty = float(collision_penalty)
+        shaping = checked_shaping({"alignment_bonus": alignment_bonus,
+                                   "collision_penalty": collision_penalty})
+        self.alignment_bonus = shaping["alignment_bonus"]
+        self.collision_penalty = shaping["collision_penalty"]
         self.set_scenario(scenario)
         self.observation_space: gym.spaces.Box = victim_observation_space()
         self.action_space: gym.spaces.Box = action_space()

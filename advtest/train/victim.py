@@ -40,7 +40,13 @@ from advtest.agents.scripted import ScriptedParker
 from advtest.agents.teacher import CautiousTeacher, ParkerTeacher
 from advtest.envs.adversarial import adversary_observation_space
 from advtest.envs.core import Match
-from advtest.envs.parking import ACTION_HIGH, ACTION_LOW, ParkingEnv, victim_observation_space
+from advtest.envs.parking import (
+    ACTION_HIGH,
+    ACTION_LOW,
+    ParkingEnv,
+    checked_shaping,
+    victim_observation_space,
+)
 from advtest.envs.scenarios import ScenarioMixture, layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.seeding import episode_seed
@@ -119,21 +125,10 @@ def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | N
     return [float(named.get(stem, 1.0)) for stem in stems]
 
 
-#: The training shaping terms a victim config may set (``ParkingEnv`` keywords, default 0).
-SHAPING_TERMS = ("alignment_bonus", "collision_penalty")
-
-
 def config_shaping(cfg: dict[str, Any]) -> dict[str, float]:
-    """``shaping:`` of a victim config (absent: every term 0, the reward is R_V exactly)."""
-    shaping = cfg.get("shaping") or {}
-    unknown = set(shaping) - set(SHAPING_TERMS)
-    if unknown:
-        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: {list(SHAPING_TERMS)}")
-    terms = {name: float(shaping.get(name, 0.0)) for name in SHAPING_TERMS}
-    for name, value in terms.items():
-        if not (value >= 0.0 and np.isfinite(value)):
-            raise ValueError(f"shaping.{name} must be a finite number >= 0, got {value!r}")
-    return terms
+    """``shaping:`` of a victim config, checked as ``ParkingEnv`` checks its keywords
+    (absent: every term 0, the reward is R_V exactly)."""
+    return checked_shaping(cfg.get("shaping"), where="shaping.")
 
 
 def shaping_description(terms: dict[str, float]) -> str | None:
