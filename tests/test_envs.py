@@ -20,7 +20,15 @@ import advtest.envs.core
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
 from advtest.envs.adversarial import AdversarialParkingEnv
-from advtest.envs.core import COLLISION_REWARD, R_BLOCK, R_COLLISION, SUCCESS_REWARD
+from advtest.envs.core import (
+    COLLISION_REWARD,
+    R_BLOCK,
+    R_COLLISION,
+    SUCCESS_REWARD,
+    SafeReward,
+    StepOutcome,
+    adversary_reward,
+)
 from advtest.envs.parking import ParkingEnv
 from advtest.scenario import load_scenario, sample_layout
 from advtest.scenario.layout import Layout, Pose
@@ -310,6 +318,85 @@ def test_safe_reward_counts_every_collision_event_in_a_step():
     assert info["adversary_collisions"] == {"victim": 0, "environment": 2, "wall": 0,
                                             "adversary": 0}
     assert r_safe - r_zero == pytest.approx(2 * R_COLLISION, abs=1e-9)
+
+
+def test_safe_reward_weights_price_victim_contacts_and_other_collisions_apart():
+    # One step with a contact with the victim, two with parked cars and a blocking step.
+    outcome = StepOutcome(victim_reward=-1.0, blocking=True, terminated=True, truncated=False,
+                          termination="victim_collision",
+                          adversary_collisions={"victim": 1, "environment": 2, "wall": 0,
+                                                "adversary": 0})
+    assert adversary_reward(outcome, "zero_sum") == 1.0
+    # The paper's weights: +1 - 3 x 1 - 0.05, the same as the default SafeReward's.
+    assert adversary_reward(outcome, "safe") == pytest.approx(1.0 - 3.0 - 0.05)
+    assert adversary_reward(outcome, "safe", SafeReward()) == adversary_reward(outcome, "safe")
+    weights = SafeReward(collision=0.5, victim_contact=3.0, block=0.1)
+    assert adversary_reward(outcome, "safe", weights) == pytest.approx(1.0 - 3.0 - 1.0 - 0.1)
+    # Weights mean nothing to a zero-sum adversary.
+    assert adversary_reward(outcome, "zero_sum", weights) == 1.0
+    # Above 2 a ram (+1 - w) costs the adversary more than the victim's success (-1).
+    assert 1.0 - 3.0 < -SUCCESS_REWARD < 1.0 - SafeReward().victim_contact
+
+
+@pytest.mark.parametrize("section, message", [
+    ({"victim_contacts": 3}, "unknown term"),
+    ({"victim_contact": -1}, "finite number >= 0"),
+    ({"block": float("nan")}, "finite number >= 0"),
+    ({"collision": True}, "finite number >= 0"),
+    ([3.0], "must be a mapping"),
+])
+def test_safe_reward_config_refuses_bad_sections(section, message):
+    with pytest.raises(ValueError, match=message):
+        SafeReward.from_config(section)
+
+
+def test_safe_reward_config_and_manifest_line():
+    assert SafeReward.from_config(None) == SafeReward()
+    assert SafeReward.from_config({"victim_contact": 3}) == SafeReward(victim_contact=3.0)
+    assert "paper's weights" in SafeReward().describe()
+    line = SafeReward(victim_contact=3.0).describe()
+    assert "-3 per contact with the victim" in line and "paper" not in line
+
+
+def test_training_reward_refuses_weights_for_a_zero_sum_adversary():
+    from advtest.train.adversary import training_reward
+
+    assert training_reward("safe", {"safe_reward": {"victim_contact": 3}}).victim_contact == 3.0
+    assert training_reward("zero_sum", {}) == SafeReward()
+    with pytest.raises(ValueError, match="zero-sum"):
+        training_reward("zero_sum", {"safe_reward": {"victim_contact": 3}})
+
+
+def test_batched_env_pays_the_configured_weights():
+    # The batched training env under weights: its rewards differ from the paper-weighted env's
+    # by exactly the weights' difference times the step's contacts, collisions and blocking.
+    from advtest.envs.batched import BatchedAdversarialVecEnv
+
+    weights = SafeReward(victim_contact=3.0, collision=0.5, block=0.2)
+    envs = [BatchedAdversarialVecEnv(2, ScriptedParker(), reward_mode="safe", seed=3,
+                                     safe_reward=w) for w in (None, weights)]
+    assert envs[0].safe_reward == SafeReward() and envs[1].safe_reward == weights
+    exercised = 0.0
+    for _ in range(120):
+        before = [(m.tally.block_time_steps, dict(m.tally.adversary_collisions))
+                  for m in envs[1].matches]
+        paper, weighted = [], []
+        for env, out in zip(envs, (paper, weighted), strict=True):
+            env.step_async(np.tile(THROTTLE, (2, 1)))
+            _, rewards, dones, _ = env.step_wait()
+            out.append((rewards, dones))
+        (r_paper, dones), (r_weighted, _) = paper[0], weighted[0]
+        if dones.any():
+            break
+        for i, match in enumerate(envs[1].matches):
+            blocked = match.tally.block_time_steps - before[i][0]
+            counts = {k: v - before[i][1].get(k, 0) for k, v in
+                      match.tally.adversary_collisions.items()}
+            contacts, others = counts["victim"], sum(counts.values()) - counts["victim"]
+            expected = -(2.0 * contacts + -0.5 * others + 0.15 * blocked)
+            assert r_weighted[i] - r_paper[i] == pytest.approx(expected, abs=1e-5)
+            exercised += abs(expected)
+    assert exercised > 0
 
 
 # -- FrameStack doctest -----------------------------------------------------------------------

@@ -60,7 +60,8 @@ def test_victim_training_smoke_and_resume(tmp_path: Path, monkeypatch) -> None:
     assert entry["sha256"] == sha256_of(out)
     assert entry["env_steps"] > 512 and entry["role"] == "victim"
     # Not a shipped policy: its curve goes beside --out, nothing under reports/training.
-    assert (out.parent / "victim_curve.svg").exists() and entry["curve"] == str(out.parent / "victim_curve.csv")
+    assert (out.parent / "victim_curve.svg").exists()
+    assert entry["curve"] == str(out.parent / "victim_curve.csv")
     assert not (tmp_path / "curves").exists()
     # A rerun resumes a finished run: no training, the same weights.
     before = sha256_of(out.with_suffix(".work") / "best.zip")

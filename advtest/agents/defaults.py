@@ -40,7 +40,8 @@ def resolve_victim(victim: Any) -> Any:
 
 def make_adversarial_env(scenario: ScenarioLike = "adjacent_exit", victim: Any = None,
                          reward_mode: RewardMode = "zero_sum",
-                         co_policy: Any = None) -> AdversarialParkingEnv:
+                         co_policy: Any = None,
+                         safe_reward: Any = None) -> AdversarialParkingEnv:
     """``AdversarialParkingEnv`` with its victim resolved (the registered entry point)."""
-    return AdversarialParkingEnv(scenario, resolve_victim(victim),
-                                 reward_mode=reward_mode, co_policy=co_policy)
+    return AdversarialParkingEnv(scenario, resolve_victim(victim), reward_mode=reward_mode,
+                                 co_policy=co_policy, safe_reward=safe_reward)

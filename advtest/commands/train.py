@@ -30,9 +30,12 @@ from advtest.train.victim import train_victim
 
 
 def curve_dir(out: Path) -> Path:
-    """Where a training run's curve files go: ``reports/training`` for a shipped policy (an
-    ``--out`` in the checkout's ``policies/``), else beside ``--out``, so that training a
-    policy of one's own writes nothing outside ``--out``'s folder."""
+    """Where a training run's curve files go.
+
+    ``reports/training`` for a shipped policy (an ``--out`` in the checkout's ``policies/``),
+    else beside ``--out``, so that training a policy of one's own writes nothing outside
+    ``--out``'s folder.
+    """
     if out.resolve().parent == policies_dir().resolve():
         return curves.DEFAULT_OUT
     return out.parent

@@ -23,8 +23,9 @@ def validate_command(
     stdout: TextIO | None = None,
     stderr: TextIO | None = None,
 ) -> int:
-    """Validate scenario files and folders (folders: every ``*.yaml``/``*.yml`` inside), or
-    shipped scenarios by stem (``nominal``).
+    """Validate scenario files, folders or shipped scenarios by stem (``nominal``).
+
+    A folder means every ``*.yaml``/``*.yml`` inside.
 
     Prints ``OK path`` per valid file to ``stdout`` and one located line per problem to
     ``stderr``. Also samples each valid scenario once (seed 0) to prove it is drawable.

@@ -29,7 +29,7 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 
-from advtest.envs.core import Match, adversary_reward
+from advtest.envs.core import Match, SafeReward, adversary_reward
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import (
     ACTION_HIGH,
@@ -53,6 +53,7 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         victim: Any object with ``predict(obs, deterministic=...)`` (a frozen victim; required).
         reward_mode: ``zero_sum`` or ``safe``.
         co_policy: Policy (``predict``) for adversaries 1..n; settable with ``set_co_policy``.
+        safe_reward: The ``safe`` mode's weights (default the paper's; see ``SafeReward``).
     """
 
     metadata = {"render_modes": []}
@@ -63,6 +64,7 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         victim: Any = None,
         reward_mode: RewardMode = "zero_sum",
         co_policy: Any = None,
+        safe_reward: SafeReward | None = None,
     ) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
@@ -74,6 +76,7 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         self.set_scenario(scenario)
         self.victim = victim
         self.reward_mode = reward_mode
+        self.safe_reward = safe_reward or SafeReward()
         self.co_policy = co_policy
         self.observation_space: gym.spaces.Box = adversary_observation_space()
         self.action_space: gym.spaces.Box = action_space()
@@ -131,5 +134,5 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         victim_action = np.clip(np.nan_to_num(np.asarray(victim_action, np.float32)),
                                 ACTION_LOW, ACTION_HIGH)
         outcome = self.match.step(victim_action, [adversary_action, *self._others()])
-        reward = adversary_reward(outcome, self.reward_mode)
+        reward = adversary_reward(outcome, self.reward_mode, self.safe_reward)
         return self._observation(), reward, outcome.terminated, outcome.truncated, self._info()

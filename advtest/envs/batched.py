@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from advtest.envs.core import Match, adversary_reward, push_victim_frames
+from advtest.envs.core import Match, SafeReward, adversary_reward, push_victim_frames
 from advtest.envs.scenarios import ScenarioLike, layout_factory
 from advtest.spaces import (
     ACTION_HIGH,
@@ -59,17 +59,20 @@ class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
         slots: The slot number of each match in the layout draws (default ``0..B-1``); a
             worker of ``ProcessBatchedVecEnv`` plays its share of the slots, so that the
             matches are those of one process with all of them.
+        safe_reward: The ``safe`` mode's weights (default the paper's; see ``SafeReward``).
     """
 
     def __init__(self, num_envs: int, victim: Any, scenario: ScenarioLike = "adjacent_exit",
                  reward_mode: str = "zero_sum", seed: int = 0,
-                 slots: Sequence[int] | None = None) -> None:
+                 slots: Sequence[int] | None = None,
+                 safe_reward: SafeReward | None = None) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self.render_mode = None
         super().__init__(num_envs, adversary_observation_space(), action_space())
         self.victim = victim
         self.reward_mode = reward_mode
+        self.safe_reward = safe_reward or SafeReward()
         self.co_policy: Any = None
         self._factory, self.scenario_label = layout_factory(scenario)
         self._v_space = victim_observation_space()
@@ -127,7 +130,7 @@ class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
                     for i, match in enumerate(self.matches)]
         push_victim_frames(self.matches)
         for i, (match, outcome) in enumerate(zip(self.matches, outcomes, strict=True)):
-            rewards[i] = adversary_reward(outcome, self.reward_mode)
+            rewards[i] = adversary_reward(outcome, self.reward_mode, self.safe_reward)
             if match.done:
                 dones[i] = True
                 info = match.info()
@@ -232,7 +235,8 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
     """
 
     def __init__(self, num_envs: int, victim: Any, scenario: ScenarioLike = "adjacent_exit",
-                 reward_mode: str = "zero_sum", seed: int = 0, processes: int = 2) -> None:
+                 reward_mode: str = "zero_sum", seed: int = 0, processes: int = 2,
+                 safe_reward: SafeReward | None = None) -> None:
         import multiprocessing as mp
 
         import cloudpickle  # policies may hold lambdas (SB3 depends on cloudpickle)
@@ -249,7 +253,7 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
         for part in self._parts:
             remote, child = ctx.Pipe()
             spec = cloudpickle.dumps(((len(part), victim, scenario, reward_mode, seed),
-                                      {"slots": part}))
+                                      {"slots": part, "safe_reward": safe_reward}))
             proc = ctx.Process(target=_worker, daemon=True, args=(child, remote, spec))
             proc.start()
             child.close()

@@ -52,7 +52,7 @@ from advtest.spaces import (
 )
 
 __all__ = ["ADVERSARY_FRAME", "N_FRAMES", "N_RAYS", "POSITION_SCALE_M", "RANGE_MAX_M",
-           "VICTIM_FRAME", "Match", "StepOutcome", "Tally", "FrameStack", "potential"]
+           "VICTIM_FRAME", "Match", "SafeReward", "StepOutcome", "Tally", "FrameStack", "potential"]
 
 SUCCESS_REWARD = 1.0
 COLLISION_REWARD = -1.0
@@ -75,15 +75,73 @@ PARTY_OF = {
 }
 
 
-def adversary_reward(outcome: StepOutcome, mode: str) -> float:
+@dataclass(frozen=True)
+class SafeReward:
+    """The weights of the safe adversary's regularisers (``safe_reward:`` in an adversary config).
+
+    R_r = -``collision`` per adversary collision event with a parked car, a wall or another
+    adversary, and -``victim_contact`` per contact event with the victim; R_s = -``block`` per
+    step an adversary is in Ar_tgt. The defaults are the paper's (eq. 5 and 6: -1, -1, -0.05).
+
+    Under R_V's -1 for a victim collision, the paper's -1 for a contact exactly cancels what a
+    zero-sum adversary gains by it: ramming the victim nets 0, as good as a timeout and better
+    than letting it park (-1). A ``victim_contact`` above 2 makes a contact cost more than the
+    victim's success: the adversary can then only gain by making the victim fail without
+    touching it.
+    """
+
+    collision: float = -R_COLLISION
+    victim_contact: float = -R_COLLISION
+    block: float = -R_BLOCK
+
+    @classmethod
+    def from_config(cls, section: Any) -> SafeReward:
+        """Weights from a config section (None: the paper's); ValueError names a bad entry."""
+        if section is None:
+            return cls()
+        if not isinstance(section, dict):
+            raise ValueError(f"safe_reward must be a mapping of {', '.join(SAFE_REWARD_TERMS)}, "
+                             f"got {section!r}")
+        unknown = sorted(set(section) - set(SAFE_REWARD_TERMS))
+        if unknown:
+            raise ValueError(f"safe_reward: unknown term(s) {', '.join(map(str, unknown))}; "
+                             f"terms are {', '.join(SAFE_REWARD_TERMS)}")
+        values: dict[str, float] = {}
+        for key, value in section.items():
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not math.isfinite(value) or value < 0:
+                raise ValueError(f"safe_reward.{key} must be a finite number >= 0 (a penalty's "
+                                 f"size), got {value!r}")
+            values[key] = float(value)
+        return cls(**values)
+
+    def describe(self) -> str:
+        """One line for a manifest: the safe reward with these weights."""
+        return (f"R_A = -R_V + R_r + R_s with R_r = -{self.victim_contact:g} per contact with "
+                f"the victim and -{self.collision:g} per collision with a parked car, wall or "
+                f"another adversary, R_s = -{self.block:g} per step in Ar_tgt"
+                + (" (the paper's weights)" if self == SafeReward() else ""))
+
+
+#: The keys of ``SafeReward`` (the ``safe_reward:`` section of an adversary config).
+SAFE_REWARD_TERMS = ("collision", "victim_contact", "block")
+_PAPER_SAFE = SafeReward()
+
+
+def adversary_reward(outcome: StepOutcome, mode: str,
+                     weights: SafeReward | None = None) -> float:
     """R_A of one step (paper eq. 2-6): ``zero_sum`` -R_V; ``safe`` -R_V + R_r + R_s.
 
-    R_r = -1 per adversary collision event, R_s = -0.05 while an adversary is in Ar_tgt.
+    R_r = -1 per adversary collision event, R_s = -0.05 while an adversary is in Ar_tgt (the
+    paper's weights; ``weights`` sets others, see ``SafeReward``).
     """
     reward = -outcome.victim_reward
     if mode == "safe":
-        reward += R_COLLISION * sum(outcome.adversary_collisions.values())
-        reward += R_BLOCK * float(outcome.blocking)
+        w = weights or _PAPER_SAFE
+        counts = outcome.adversary_collisions
+        contacts = counts.get("victim", 0)
+        reward -= w.victim_contact * contacts + w.collision * (sum(counts.values()) - contacts)
+        reward -= w.block * float(outcome.blocking)
     return float(reward)
 
 

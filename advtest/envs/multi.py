@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from advtest.envs.core import Match, adversary_reward
+from advtest.envs.core import Match, SafeReward, adversary_reward
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
 
@@ -29,16 +29,18 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
     Args:
         scenario: Scenario with a fixed number of adversaries (default ``adjacent_exit``).
         reward_mode: ``zero_sum`` or ``safe`` for the adversaries.
+        safe_reward: The ``safe`` mode's weights (default the paper's; see ``SafeReward``).
     """
 
     metadata = {"render_modes": [], "name": "advtest_parking_v1"}
 
     def __init__(self, scenario: ScenarioLike = "adjacent_exit",
-                 reward_mode: str = "zero_sum") -> None:
+                 reward_mode: str = "zero_sum", safe_reward: SafeReward | None = None) -> None:
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self.set_scenario(scenario)
         self.reward_mode = reward_mode
+        self.safe_reward = safe_reward or SafeReward()
 
         self.np_random = gym.utils.seeding.np_random(None)[0]
         n = len(self._draw_layout(None).adversaries)
@@ -97,7 +99,8 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
         adversaries = [act(a) for a in self.possible_agents[1:]]
         outcome = self.match.step(act("victim"), adversaries)
         rewards = {"victim": outcome.victim_reward}
-        adversary = adversary_reward(outcome, self.reward_mode)  # a shared team reward
+        # a shared team reward
+        adversary = adversary_reward(outcome, self.reward_mode, self.safe_reward)
         for agent in self.possible_agents[1:]:
             rewards[agent] = adversary
         obs = self._observations()

@@ -30,8 +30,11 @@ SHAPING_TERMS = ("alignment_bonus", "collision_penalty")
 
 
 def checked_shaping(terms: Mapping[str, Any] | None, where: str = "") -> dict[str, float]:
-    """Every shaping term as a float (absent: 0); ValueError on an unknown name or a value
-    that is not a finite number >= 0 (named ``where + name`` in the message)."""
+    """Every shaping term as a float (absent: 0).
+
+    ValueError on an unknown name or a value that is not a finite number >= 0 (named
+    ``where + name`` in the message).
+    """
     terms = terms or {}
     unknown = set(terms) - set(SHAPING_TERMS)
     if unknown:

@@ -57,8 +57,9 @@ def victim_folder(victim: str) -> str:
 
 
 def family_condition(member: str, victim: str, labelled: bool) -> str:
-    """An ``advtest family`` condition: ``member [victim]`` when a run has several victims
-    (``labelled``), else ``member``.
+    """An ``advtest family`` condition: ``member [victim]`` with several victims, else ``member``.
+
+    ``labelled`` says whether the run has several victims.
 
     ``victim`` is named as its run folder is (``policies/victim_rl.zip`` -> ``victim_rl``).
     """

@@ -22,6 +22,7 @@ import yaml
 
 from advtest.agents.defaults import make_adversarial_env
 from advtest.agents.policies import load_policy, mlp_actor_from_sb3
+from advtest.envs.core import SafeReward
 from advtest.envs.scenarios import layout_factory
 from advtest.envs.spaces_only import dummy_env
 from advtest.harness.lockstep import play_lockstep
@@ -142,6 +143,16 @@ def _reward_mode(reward: str) -> str:
     return reward.replace("-", "_")
 
 
+def training_reward(mode: str, cfg: dict[str, Any]) -> SafeReward:
+    """The safe reward's weights from a config's ``safe_reward:`` (refused for zero-sum)."""
+    section = cfg.get("safe_reward")
+    if section is not None and mode != "safe":
+        raise ValueError("safe_reward: weights only the safe reward's R_r and R_s; a zero-sum "
+                         "adversary's reward is -R_V alone (remove the section or use "
+                         "--reward safe)")
+    return SafeReward.from_config(section)
+
+
 def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | None,
                     victim: str, scenario: str, progress: bool = True,
                     seed_offset: int = 0) -> dict[str, Any]:
@@ -157,6 +168,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
     mode = _reward_mode(reward)
+    safe_reward = training_reward(mode, cfg)
     p = cfg["ppo"]
     ev = cfg["eval"]
     seed = int(cfg["seed"]) + seed_offset
@@ -178,16 +190,18 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         processes = int(cfg.get("env_processes", 1))
         if processes > 1:
             batched: Any = ProcessBatchedVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
-                                                seed=seed + state["steps"], processes=processes)
+                                                seed=seed + state["steps"], processes=processes,
+                                                safe_reward=safe_reward)
         else:
             batched = BatchedAdversarialVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
-                                               seed=seed + state["steps"])
+                                               seed=seed + state["steps"],
+                                               safe_reward=safe_reward)
         vec = VecMonitor(batched)
     else:
         vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"],
                            seed=seed + state["steps"],
                            env_kwargs={"scenario": scenario, "victim": victim,
-                                       "reward_mode": mode},
+                                       "reward_mode": mode, "safe_reward": safe_reward},
                            vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
     ckpt = work / "last.zip"
     arch = list(cfg["net_arch"])
@@ -268,5 +282,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         "wall_time_s": round(state["wall_s"], 1),
         "curve": str(curve_path),
         "net_arch": arch,
+        "training_reward": ("R_A = -R_V (zero-sum)" if mode == "zero_sum"
+                            else safe_reward.describe()),
         "eval_500": final,
     }

@@ -126,8 +126,10 @@ def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | N
 
 
 def config_shaping(cfg: dict[str, Any]) -> dict[str, float]:
-    """``shaping:`` of a victim config, checked as ``ParkingEnv`` checks its keywords
-    (absent: every term 0, the reward is R_V exactly)."""
+    """``shaping:`` of a victim config, checked as ``ParkingEnv`` checks its keywords.
+
+    Absent: every term 0, the reward is R_V exactly.
+    """
     return checked_shaping(cfg.get("shaping"), where="shaping.")
 
 
