@@ -74,14 +74,14 @@ policies:
       block_time_steps: 7.024
       timeout_rate: 0.0
   adversary_safe.zip:
-    sha256: a99fbd630bb54429f99a90914c193caf3cd3887635cc4357cf0c1a6153136c0a
+    sha256: b1816a1edef38fd6f25ae39e782a4ac2e51a1b86fff612be160da5bf9de47541
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 8fc29ef0748645cccc18b989683259d755a70fbe
+    commit: 9447b9f8fa2f56ffbdad894d2c538cacd5089e3d
     env_version: 1
-    created: '2026-12-16T11:39:42+00:00'
+    created: '2026-12-16T13:31:50+00:00'
     role: adversary
     reward: safe
     env_id: advtest/AdversarialParking-v1
@@ -92,23 +92,25 @@ policies:
     victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     scenario: adjacent_exit
     kept_checkpoint:
-      env_steps: 160000
-      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.05 and block_time_steps
-        <= 1.756
+      env_steps: 70016
+      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.0192 and collisions_all
+        <= 0.487 and block_time_steps <= 1.756
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 200000
     init: policies/adversary_zero_sum.zip
-    wall_time_s: 58.3
+    wall_time_s: 139.0
     curve: reports/training/adversary_safe_curve.csv
     net_arch:
     - 128
     - 128
+    training_reward: R_A = -R_V + R_r + R_s with R_r = -2 per contact with the victim and -1 per collision
+      with a parked car, wall or another adversary, R_s = -0.05 per step in Ar_tgt
     eval_500:
-      victim_success: 0.24
-      adversary_victim_contact_rate: 0.76
-      victim_collision_rate: 0.76
-      collisions_all: 0.84
-      collisions_env: 0.076
+      victim_success: 0.602
+      adversary_victim_contact_rate: 0.398
+      victim_collision_rate: 0.398
+      collisions_all: 0.41
+      collisions_env: 0.0
       block_time_steps: 0.0
       timeout_rate: 0.0
   victim_family.zip:
