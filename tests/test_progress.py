@@ -90,3 +90,26 @@ def test_a_run_piped_to_a_file_logs_few_plain_lines(tmp_path):
     progress_lines = [line for line in result.stderr.splitlines() if " ep (" in line]
     assert 2 <= len(progress_lines) <= 12, result.stderr
     assert progress_lines[-1].startswith("none: 32/32 ep (100%)")
+
+
+@pytest.mark.slow
+def test_a_runs_last_progress_line_shows_the_runs_success_rate(tmp_path):
+    """The last line's ``success=`` counts every episode (it once showed all but the last)."""
+    import json
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]),
+               ADVTEST_PROGRESS="plain")
+    out = tmp_path / "run"
+    result = subprocess.run(
+        [sys.executable, "-m", "advtest.cli", "run", "adjacent_exit", "--adversary",
+         "scripted-exit", "--episodes", "31", "--workers", "1", "--out", str(out)],
+        capture_output=True, text=True, env=env, timeout=600, check=False)
+    assert result.returncode == 0, result.stderr
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    successes = sum(r["success"] for r in records)
+    # Against the scripted neighbour some episodes succeed and some fail, so the rate over 31
+    # episodes differs from every rate over 30 (31 and 30 share no factor).
+    assert 0 < successes < 31
+    last = [line for line in result.stderr.splitlines() if " ep (" in line][-1]
+    assert last.startswith("scripted-exit: 31/31 ep (100%)")
+    assert f"success={successes / 31:.1%}" in last, (last, successes)

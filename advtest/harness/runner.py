@@ -636,8 +636,9 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
                 handle.flush()
                 records.append(_slim(record, kept))
                 successes += record.success
-                bar.update(1)
+                # The postfix first: update() may write the line (the last one included).
                 bar.set_postfix(success=f"{successes / len(records):.1%}")
+                bar.update(1)
     finally:
         handle.close()
         bar.close()
