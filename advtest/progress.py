@@ -105,7 +105,9 @@ class PlainProgress:
 
     def _due(self) -> bool:
         if self.total and self.n >= self.total:
-            return True
+            # Once at the total; a run that overshoots it (PPO's last rollout) writes no more
+            # lines until close().
+            return self._last_n < self.total
         now = self._clock()
         if now - self._last_time >= self._interval_s:
             return True

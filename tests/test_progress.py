@@ -40,6 +40,21 @@ def test_non_tty_200_episodes_write_about_ten_plain_lines():
     assert lines[-1].startswith("zero-sum: 200/200 ep (100%)") and "ETA" not in lines[-1]
 
 
+def test_overshooting_the_total_writes_one_more_line_at_close_not_one_per_update():
+    # PPO ends on a whole rollout, past total_timesteps: 300k steps in rollouts of 4096 ended
+    # at 303,104 and wrote a line for each of the last 1,500 updates.
+    stream = io.StringIO()
+    clock = FakeClock()
+    bar = PlainProgress(100, stream=stream, clock=clock)
+    for _ in range(150):
+        clock.t += 0.01
+        bar.update(2)
+    assert len(stream.getvalue().splitlines()) == 10  # 10%, 20%, ..., 100%
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 11 and lines[-1].startswith("300/100 it")
+
+
 def test_slow_runs_get_a_line_every_30_seconds():
     stream = io.StringIO()
     clock = FakeClock()
