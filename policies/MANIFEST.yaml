@@ -626,3 +626,74 @@ policies:
       collisions_env: 0.0
       block_time_steps: 1.552
       timeout_rate: 0.0
+  victim_hardened.zip:
+    sha256: 0ffc49a191765ef58923cda494bb1588e0ceb72a12d0a200fa0cf54e71fa00d9
+    algorithm: PPO
+    advtest_version: 0.1.0
+    stable_baselines3: 2.9.2
+    torch: 2.13.0+cpu
+    commit: 02b776a053cde7483a2d7c55d3f552c7390fb0cd
+    env_version: 1
+    created: '2026-12-16T13:50:13+00:00'
+    role: victim
+    env_id: advtest/Parking-v1
+    command: advtest train victim --init runs/victim_hardened_s1.zip --against safe,zero-sum,random,scripted-exit,none
+      --config configs/hardening_rl_stage2.yaml --out policies/victim_hardened.zip
+    init: runs/victim_hardened_s1.zip
+    against:
+    - safe
+    - zero-sum
+    - random
+    - scripted-exit
+    - none
+    config: configs/hardening_rl_stage2.yaml
+    method: ppo
+    env_steps: 600000
+    wall_time_s: 664.0
+    net_arch:
+    - 256
+    - 256
+    curve: reports/training/victim_hardened_curve.csv
+    eval_500:
+      safe: 0.992
+      zero-sum: 0.326
+      random: 0.666
+      scripted-exit: 0.744
+      none: 1.0
+    stage_1:
+      sha256: 12cb52c92554a8a68c082c4e1142040790b8b04a6eabb8a9dce5879f5318194b
+      commit: 695eb088cf67a537dc04bb7f593587dc3be21880
+      config: configs/hardening_rl.yaml
+      command: advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,scripted-exit,none
+        --config configs/hardening_rl.yaml --out runs/victim_hardened_s1.zip
+      note: trained with --out policies/victim_hardened.zip in a clean worktree and moved to runs/victim_hardened_s1.zip
+        (the output path does not enter training)
+      env_steps: 300000
+      wall_time_s: 324.2
+      curve: reports/training/victim_hardened_stage1_curve.csv
+      eval_500:
+        safe: 0.82
+        zero-sum: 0.168
+        random: 0.638
+        scripted-exit: 0.7
+        none: 1.0
+    ppo_steps_in_kept_weights:
+      from: policies/victim_rl.zip
+      hardening_steps: 900000
+    study_1000:
+      command: advtest study --victim policies/victim_hardened.zip --episodes 1000 --workers 2 --out /tmp/exp/hstudy
+      training: 1.0
+      safe: 0.988
+      zero-sum: 0.291
+      random: 0.661
+      scripted-exit: 0.737
+      ship_rule: 'nominal >= 0.97 and safe >= 0.90 over 1000 episodes (configs/hardening_rl_stage2.yaml):
+        held'
+    fresh_zero_sum_1000:
+      attack: advtest attack adjacent_exit --victim policies/victim_hardened.zip --reward zero-sum --seed
+        1 (300k PPO steps)
+      victim_success: 0.114
+      ci95:
+      - 0.096
+      - 0.135
+      bar: 0.7
