@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -124,7 +124,7 @@ class SafeReward:
 
 
 #: The keys of ``SafeReward`` (the ``safe_reward:`` section of an adversary config).
-SAFE_REWARD_TERMS = ("collision", "victim_contact", "block")
+SAFE_REWARD_TERMS = tuple(f.name for f in fields(SafeReward))
 _PAPER_SAFE = SafeReward()
 
 

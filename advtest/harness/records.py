@@ -85,6 +85,18 @@ def iter_records(path: Path) -> Iterator[EpisodeRecord]:
             yield parse_record_line(line_bytes, path, number)
 
 
+def condition_record_files(folder: Path) -> list[tuple[str, Path]]:
+    """``(condition, episodes.jsonl)`` for each condition folder of a study, in name order.
+
+    A run folder (its own ``episodes.jsonl``, no condition folders) is one condition, named
+    after the folder.
+    """
+    files = sorted(folder.glob("*/episodes.jsonl"))
+    if files:
+        return [(path.parent.name, path) for path in files]
+    return [(folder.name, path) for path in sorted(folder.glob("episodes.jsonl"))]
+
+
 def parse_record_line(line: bytes | str, path: Path | str = "<records>",
                       number: int = 1) -> EpisodeRecord:
     """One validated record from one JSONL line; ``RecordError`` locates what is wrong."""

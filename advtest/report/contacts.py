@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from advtest.harness.records import iter_records
+from advtest.harness.records import condition_record_files, iter_records
 from advtest.records import EpisodeRecord
 
 #: Below this speed [m/s] a car counts as standing (the success criterion's speed bound).
@@ -65,15 +65,13 @@ def speeds_before_contact(record: EpisodeRecord) -> tuple[float, float] | None:
 def contact_rows(folder: Path) -> list[ContactRow]:
     """A row per condition folder (or for ``folder`` itself) with records."""
     rows = []
-    files = sorted(folder.glob("*/episodes.jsonl")) or sorted(folder.glob("episodes.jsonl"))
-    for path in files:
+    for name, path in condition_record_files(folder):
         episodes, pairs = 0, []
         for record in iter_records(path):
             episodes += 1
             pair = speeds_before_contact(record)
             if pair is not None:
                 pairs.append(pair)
-        name = path.parent.name if path.parent != folder else folder.name
         if not pairs:
             rows.append(ContactRow(name, episodes, 0, math.nan, math.nan, math.nan, math.nan))
             continue

@@ -10,14 +10,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from advtest.harness.records import iter_records
+from advtest.harness.records import condition_record_files, iter_records
 
 
 def sensitivity_rows(folder: Path) -> list[tuple[str, int, dict[str, float], float]]:
     """``(condition, episodes, {area/rule: mean steps}, mean of block_time_steps)``."""
     rows = []
-    files = sorted(folder.glob("*/episodes.jsonl")) or sorted(folder.glob("episodes.jsonl"))
-    for path in files:
+    for name, path in condition_record_files(folder):
         records = list(iter_records(path))
         tracked = [r for r in records if r.block_time_by_rule]
         if not tracked:
@@ -26,7 +25,6 @@ def sensitivity_rows(folder: Path) -> list[tuple[str, int, dict[str, float], flo
         means = {k: sum((r.block_time_by_rule or {}).get(k, 0) for r in tracked) / len(tracked)
                  for k in keys}
         own = sum(r.block_time_steps for r in tracked) / len(tracked)
-        name = path.parent.name if path.parent != folder else folder.name
         rows.append((name, len(tracked), means, own))
     return rows
 
