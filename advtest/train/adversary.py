@@ -277,7 +277,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)
     return {
         "kept_checkpoint": kept,
-        "env_steps": int(state["steps"]) + (0 if init is None else 0),
+        "env_steps": int(state["steps"]),
         "init": str(init) if init else None,
         "wall_time_s": round(state["wall_s"], 1),
         "curve": str(curve_path),
