@@ -697,3 +697,45 @@ policies:
       - 0.096
       - 0.135
       bar: 0.7
+    family_200_unattacked:
+      command: advtest family --victim policies/victim_hardened.zip --episodes 200 --workers 2
+      east_start: 0.07
+      end_slots: 0.995
+      narrow_aisle: 0.725
+      narrow_slots: 0.955
+      north_standard: 0.945
+      south_standard: 0.105
+      two_rows_any: 0.95
+      wide_slots: 0.535
+    stage_3_attempt:
+      sha256: 61a865dd39b306c2ffa4b70459563d84f02a508a2c5a4ddfe4e8b2f6d10e0d76
+      commit: 44c603293b0f8e93d736862d8a46177381e57468
+      config: configs/hardening_rl_stage3.yaml
+      command: advtest train victim --init policies/victim_hardened.zip --against safe,zero-sum,random,scripted-exit,none
+        --config configs/hardening_rl_stage3.yaml --out runs/victim_hardened_s3.zip
+      env_steps: 600000
+      wall_time_s: 608.6
+      eval_500:
+        safe: 0.996
+        zero-sum: 0.328
+        random: 0.642
+        scripted-exit: 0.692
+        none: 0.992
+      study_1000:
+        training: 1.0
+        safe: 0.999
+        zero-sum: 0.292
+        random: 0.642
+        scripted-exit: 0.691
+      family_200_unattacked:
+        east_start: 1.0
+        end_slots: 1.0
+        narrow_aisle: 0.94
+        narrow_slots: 1.0
+        north_standard: 1.0
+        south_standard: 1.0
+        two_rows_any: 0.985
+        wide_slots: 1.0
+      ship_rule: '>= 0.97 nominal and >= 0.90 against safe over 1000 episodes and >= 0.95 in every member
+        of scenarios/family over 200: failed (narrow_aisle 0.94); not shipped'
+      curve: reports/training/victim_hardened_stage3_attempt_curve.csv
