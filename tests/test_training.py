@@ -125,6 +125,32 @@ def test_hardening_env_passes_the_checker() -> None:
     assert seen == {"nominal", "adjacent_exit"}
 
 
+
+def test_hardening_nominal_family_is_drawn_with_its_weights(tmp_path: Path) -> None:
+    import shutil
+
+    from advtest.envs.scenarios import ScenarioMixture
+    from advtest.train.hardening import HardeningEnv, nominal_scenario
+
+    for stem in ("nominal", "two_rows"):
+        shutil.copy(f"scenarios/{stem}.yaml", tmp_path / f"{stem}.yaml")
+    assert nominal_scenario({"nominal_scenario": str(tmp_path)}) == str(tmp_path)
+    mixture = nominal_scenario({"nominal_scenario": str(tmp_path),
+                                "scenario_weights": {"two_rows": 9}})
+    assert isinstance(mixture, ScenarioMixture)
+    env = HardeningEnv([(mixture, None, 1.0)])
+    drawn = []
+    for seed in range(200):
+        env.reset(seed=seed)
+        drawn.append(env.match.layout.scenario)
+    # 9 to 1: about 180 of 200 two_rows (binomial sd ~4.2).
+    assert 160 <= drawn.count("two_rows") <= 197
+    with pytest.raises(ValueError, match="names \\['typo'\\]"):
+        nominal_scenario({"nominal_scenario": str(tmp_path), "scenario_weights": {"typo": 3}})
+    with pytest.raises(ValueError, match="needs nominal_scenario to be a folder"):
+        nominal_scenario({"nominal_scenario": "nominal", "scenario_weights": {"nominal": 3}})
+
+
 TINY_HARDENING = {
     "method": "dagger", "seed": 3, "nominal_weight": 1, "adversary_weight": 1,
     "nominal_floor": 0.0,

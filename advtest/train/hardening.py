@@ -32,8 +32,9 @@ from advtest.envs.parking import (
     action_space,
     victim_observation_space,
 )
-from advtest.envs.scenarios import layout_factory
+from advtest.envs.scenarios import ScenarioMixture, layout_factory
 from advtest.harness.seeding import episode_seed
+from advtest.paths import scenario_files
 from advtest.progress import progress_bar
 from advtest.train.adversary import evaluate_pair, train_adversary
 from advtest.train.common import (
@@ -47,6 +48,7 @@ from advtest.train.victim import (
     Dataset,
     behaviour_clone,
     collect,
+    config_weights,
     evaluate_victim,
     teacher_factory,
 )
@@ -76,7 +78,7 @@ class HardeningEnv(ParkingEnv):
         mix: ``[(scenario, adversary kind or path or None, weight), ...]``.
     """
 
-    def __init__(self, mix: list[tuple[str, str | None, float]]) -> None:
+    def __init__(self, mix: list[tuple[Any, str | None, float]]) -> None:
         super().__init__(mix[0][0])
         self._mix = []
         for scenario, adversary, weight in mix:
@@ -120,19 +122,35 @@ class HardeningEnv(ParkingEnv):
                 outcome.truncated, self.match.info())
 
 
-def _mix_from(against: list[str], cfg: dict[str, Any]) -> list[tuple[str, str | None, float]]:
-    mix: list[tuple[str, str | None, float]] = []
+def nominal_scenario(cfg: dict[str, Any]) -> Any:
+    """The unattacked episodes' scenario: ``nominal_scenario`` (a file, stem or folder).
+
+    With ``scenario_weights:`` (file stem -> weight, as in victim configs) the folder's members
+    are drawn with those weights (members not named weigh 1) instead of uniformly; the weights
+    need a folder, and a stem that names none of its members is an error.
+    """
+    scenario = cfg.get("nominal_scenario", "nominal")
+    if not cfg.get("scenario_weights"):
+        return scenario
+    if not Path(scenario).is_dir():
+        raise ValueError(f"scenario_weights needs nominal_scenario to be a folder of scenarios, "
+                         f"got {scenario!r}")
+    files = [str(f) for f in scenario_files(scenario)]
+    return ScenarioMixture(files, config_weights(cfg, files))
+
+
+def _mix_from(against: list[str], cfg: dict[str, Any]) -> list[tuple[Any, str | None, float]]:
+    mix: list[tuple[Any, str | None, float]] = []
     for kind in against:
         if kind == "none":
-            mix.append((cfg.get("nominal_scenario", "nominal"), None,
-                        float(cfg.get("nominal_weight", 1.0))))
+            mix.append((nominal_scenario(cfg), None, float(cfg.get("nominal_weight", 1.0))))
         else:
             mix.append((cfg.get("adversarial_scenario", "adjacent_exit"), kind,
                         float(cfg.get("adversary_weight", 1.0))))
     return mix
 
 
-def evaluate_mix(victim: Any, mix: list[tuple[str, str | None, float]], episodes: int,
+def evaluate_mix(victim: Any, mix: list[tuple[Any, str | None, float]], episodes: int,
                  seed: int) -> dict[str, float]:
     """Victim success per condition of the mix (keys: adversary kind, ``none``)."""
     out = {}
