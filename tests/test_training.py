@@ -261,6 +261,38 @@ def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
     assert (out.parent / "ppo_hardened_curve.csv").exists() and not (tmp_path / "curves").exists()
 
 
+def test_ppo_hardening_keep_last_ships_the_last_weights(tmp_path: Path, monkeypatch) -> None:
+    from stable_baselines3 import PPO
+
+    from advtest.commands import train as commands
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    ppo = {**TINY_VICTIM["ppo"], "total_timesteps": 256, "learning_rate": 1e-3,
+           "log_std_init": -1.0}
+    settings = {"method": "ppo", "seed": 2, "n_envs": 1, "nominal_floor": 0.0, "ppo": ppo,
+                "eval": {"episodes": 2, "every": 256, "final_episodes": 2}}
+    init = shipped_policy_path("victim")
+    shipped = {}
+    for keep in ("best", "last"):
+        # A floor of 2 scores every evaluation below the start's, so "best" keeps the start.
+        config = _write(tmp_path / f"{keep}.yaml", {**settings, "keep": keep, "nominal_floor": 2})
+        out = tmp_path / f"{keep}.zip"
+        assert commands.harden_victim_command(init, "none", out, config=config,
+                                              progress=False) == 0
+        shipped[keep] = PPO.load(str(out), device="cpu").policy.state_dict()
+    start = PPO.load(str(init), device="cpu").policy.state_dict()
+    last = PPO.load(str(tmp_path / "last.work" / "last.zip"), device="cpu").policy.state_dict()
+    weights = [k for k in start if k != "log_std"]
+    assert all(bool((shipped["best"][k] == start[k]).all()) for k in weights)
+    assert all(bool((shipped["last"][k] == last[k]).all()) for k in weights)
+    assert any(not bool((shipped["last"][k] == start[k]).all()) for k in weights)
+    assert read_manifest(tmp_path)["last.zip"]["kept"] == "the last weights"
+    with pytest.raises(ValueError, match="keep must be best or last"):
+        commands.harden_victim_command(init, "none", tmp_path / "x.zip", progress=False,
+                                       config=_write(tmp_path / "x.yaml", {**settings,
+                                                                           "keep": "first"}))
+
+
 def test_family_imitation_resumes_after_a_stop_during_a_fit(tmp_path: Path, monkeypatch) -> None:
     """Episodes collected before a stop are kept: the resumed run plays no round twice."""
     from advtest.train import victim as victim_module

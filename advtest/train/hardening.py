@@ -290,6 +290,10 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
         return harden_victim_dagger(init, against, out, cfg, config=config, progress=progress)
     p, ev = cfg["ppo"], cfg["eval"]
     floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
+    # Which weights ship: the best-scoring evaluation (the start included), or the last.
+    keep = cfg.get("keep", "best")
+    if keep not in ("best", "last"):
+        raise ValueError(f"keep must be best or last, got {keep!r}")
     seed = int(cfg["seed"])
     mix = _mix_from(against, cfg)
     work = out.with_suffix(".work")
@@ -342,7 +346,7 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
         model.save(str(ckpt))
         state.save()
     vec.close()
-    best = PPO.load(str(work / "best.zip"), device="cpu")
+    best = PPO.load(str(work / ("last.zip" if keep == "last" else "best.zip")), device="cpu")
     best.save(str(out))
     final_episodes = int(ev.get("final_episodes", 500))
     final = evaluate_mix(best, mix, final_episodes, 777)
@@ -355,6 +359,8 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
         "wall_time_s": round(state["wall_s"], 1),
         "net_arch": cfg.get("net_arch", [256, 256]),
         "curve": str(curve),
+        "kept": ("the last weights" if keep == "last"
+                 else "the best-scoring evaluation (the starting weights included)"),
         f"eval_{final_episodes}": final,
     }
 
