@@ -627,115 +627,178 @@ policies:
       block_time_steps: 1.552
       timeout_rate: 0.0
   victim_hardened.zip:
-    sha256: 0ffc49a191765ef58923cda494bb1588e0ceb72a12d0a200fa0cf54e71fa00d9
+    sha256: d5b7ed034a162239fd33f94c90961497a6ac317f7c59f9abc902eb228235ffda
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: 02b776a053cde7483a2d7c55d3f552c7390fb0cd
+    commit: 144f9e5439245a67e01e67b97bf318c35ac4eb7f
     env_version: 1
-    created: '2026-12-16T13:50:13+00:00'
+    created: '2026-12-16T14:53:01+00:00'
     role: victim
     env_id: advtest/Parking-v1
-    command: advtest train victim --init runs/victim_hardened_s1.zip --against safe,zero-sum,random,scripted-exit,none
-      --config configs/hardening_rl_stage2.yaml --out policies/victim_hardened.zip
-    init: runs/victim_hardened_s1.zip
+    command: advtest train victim --init runs/victim_hardened_s3.zip --against safe,zero-sum,random,scripted-exit,none
+      --config configs/hardening_rl_stage3c.yaml --out policies/victim_hardened.zip
+    init: runs/victim_hardened_s3.zip
     against:
     - safe
     - zero-sum
     - random
     - scripted-exit
     - none
-    config: configs/hardening_rl_stage2.yaml
+    config: configs/hardening_rl_stage3c.yaml
     method: ppo
-    env_steps: 600000
-    wall_time_s: 664.0
+    env_steps: 400000
+    wall_time_s: 386.3
     net_arch:
     - 256
     - 256
     curve: reports/training/victim_hardened_curve.csv
+    kept: the last weights
     eval_500:
-      safe: 0.992
-      zero-sum: 0.326
-      random: 0.666
-      scripted-exit: 0.744
-      none: 1.0
-    stage_1:
-      sha256: 12cb52c92554a8a68c082c4e1142040790b8b04a6eabb8a9dce5879f5318194b
-      commit: 695eb088cf67a537dc04bb7f593587dc3be21880
-      config: configs/hardening_rl.yaml
-      command: advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,scripted-exit,none
-        --config configs/hardening_rl.yaml --out runs/victim_hardened_s1.zip
-      note: trained with --out policies/victim_hardened.zip in a clean worktree and moved to runs/victim_hardened_s1.zip
-        (the output path does not enter training)
-      env_steps: 300000
-      wall_time_s: 324.2
-      curve: reports/training/victim_hardened_stage1_curve.csv
-      eval_500:
-        safe: 0.82
-        zero-sum: 0.168
-        random: 0.638
-        scripted-exit: 0.7
-        none: 1.0
+      safe: 1.0
+      zero-sum: 0.276
+      random: 0.642
+      scripted-exit: 0.72
+      none: 0.996
+    note: trained with --out runs/victim_hardened_s3c.zip in a clean worktree and copied to policies/victim_hardened.zip
+      (the output path does not enter training); init runs/victim_hardened_s3.zip is stage_3 below
     ppo_steps_in_kept_weights:
       from: policies/victim_rl.zip
-      hardening_steps: 900000
+      hardening_steps: 1750000
     study_1000:
-      command: advtest study --victim policies/victim_hardened.zip --episodes 1000 --workers 2 --out /tmp/exp/hstudy
+      command: advtest study --victim policies/victim_hardened.zip --episodes 1000 --workers 2 --out /tmp/exp/s3c-study
       training: 1.0
-      safe: 0.988
-      zero-sum: 0.291
-      random: 0.661
-      scripted-exit: 0.737
-      ship_rule: 'nominal >= 0.97 and safe >= 0.90 over 1000 episodes (configs/hardening_rl_stage2.yaml):
-        held'
-    fresh_zero_sum_1000:
-      attack: advtest attack adjacent_exit --victim policies/victim_hardened.zip --reward zero-sum --seed
-        1 (300k PPO steps)
-      victim_success: 0.114
-      ci95:
-      - 0.096
-      - 0.135
-      bar: 0.7
+      random: 0.647
+      scripted-exit: 0.719
+      zero-sum: 0.265
+      safe: 1.0
+      ship_rule: '>= 0.97 nominal and >= 0.90 against safe over 1000 episodes and >= 0.95 in every member
+        of scenarios/family over 200 (configs/hardening_rl_stage3c.yaml): held (nominal 1.0, safe 1.0,
+        lowest member two_rows_any 0.96)'
     family_200_unattacked:
       command: advtest family --victim policies/victim_hardened.zip --episodes 200 --workers 2
-      east_start: 0.07
-      end_slots: 0.995
-      narrow_aisle: 0.725
-      narrow_slots: 0.955
-      north_standard: 0.945
-      south_standard: 0.105
-      two_rows_any: 0.95
-      wide_slots: 0.535
-    stage_3_attempt:
-      sha256: 61a865dd39b306c2ffa4b70459563d84f02a508a2c5a4ddfe4e8b2f6d10e0d76
-      commit: 44c603293b0f8e93d736862d8a46177381e57468
-      config: configs/hardening_rl_stage3.yaml
-      command: advtest train victim --init policies/victim_hardened.zip --against safe,zero-sum,random,scripted-exit,none
-        --config configs/hardening_rl_stage3.yaml --out runs/victim_hardened_s3.zip
-      env_steps: 600000
-      wall_time_s: 608.6
-      eval_500:
-        safe: 0.996
-        zero-sum: 0.328
-        random: 0.642
-        scripted-exit: 0.692
-        none: 0.992
-      study_1000:
-        training: 1.0
-        safe: 0.999
-        zero-sum: 0.292
-        random: 0.642
-        scripted-exit: 0.691
-      family_200_unattacked:
-        east_start: 1.0
-        end_slots: 1.0
-        narrow_aisle: 0.94
-        narrow_slots: 1.0
-        north_standard: 1.0
-        south_standard: 1.0
-        two_rows_any: 0.985
-        wide_slots: 1.0
-      ship_rule: '>= 0.97 nominal and >= 0.90 against safe over 1000 episodes and >= 0.95 in every member
-        of scenarios/family over 200: failed (narrow_aisle 0.94); not shipped'
-      curve: reports/training/victim_hardened_stage3_attempt_curve.csv
+      east_start: 0.995
+      end_slots: 1.0
+      narrow_aisle: 0.97
+      narrow_slots: 1.0
+      north_standard: 1.0
+      south_standard: 1.0
+      two_rows_any: 0.96
+      wide_slots: 1.0
+    stages:
+      stage_1:
+        sha256: 12cb52c92554a8a68c082c4e1142040790b8b04a6eabb8a9dce5879f5318194b
+        commit: 695eb088cf67a537dc04bb7f593587dc3be21880
+        config: configs/hardening_rl.yaml
+        command: advtest train victim --init policies/victim_rl.zip --against safe,zero-sum,random,scripted-exit,none
+          --config configs/hardening_rl.yaml --out runs/victim_hardened_s1.zip
+        note: trained with --out policies/victim_hardened.zip in a clean worktree and moved to runs/victim_hardened_s1.zip
+          (the output path does not enter training)
+        env_steps: 300000
+        wall_time_s: 324.2
+        curve: reports/training/victim_hardened_stage1_curve.csv
+        eval_500:
+          safe: 0.82
+          zero-sum: 0.168
+          random: 0.638
+          scripted-exit: 0.7
+          none: 1.0
+      stage_2:
+        sha256: 0ffc49a191765ef58923cda494bb1588e0ceb72a12d0a200fa0cf54e71fa00d9
+        commit: 02b776a053cde7483a2d7c55d3f552c7390fb0cd
+        config: configs/hardening_rl_stage2.yaml
+        command: advtest train victim --init runs/victim_hardened_s1.zip --against safe,zero-sum,random,scripted-exit,none
+          --config configs/hardening_rl_stage2.yaml --out runs/victim_hardened_s2.zip
+        init: runs/victim_hardened_s1.zip
+        env_steps: 600000
+        wall_time_s: 664.0
+        eval_500:
+          safe: 0.992
+          zero-sum: 0.326
+          random: 0.666
+          scripted-exit: 0.744
+          none: 1.0
+        study_1000:
+          command: advtest study --victim policies/victim_hardened.zip --episodes 1000 --workers 2 --out
+            /tmp/exp/hstudy
+          training: 1.0
+          safe: 0.988
+          zero-sum: 0.291
+          random: 0.661
+          scripted-exit: 0.737
+          ship_rule: 'nominal >= 0.97 and safe >= 0.90 over 1000 episodes (configs/hardening_rl_stage2.yaml):
+            held'
+        fresh_zero_sum_1000:
+          attack: advtest attack adjacent_exit --victim policies/victim_hardened.zip --reward zero-sum
+            --seed 1 (300k PPO steps)
+          victim_success: 0.114
+          ci95:
+          - 0.096
+          - 0.135
+          bar: 0.7
+        family_200_unattacked:
+          command: advtest family --victim policies/victim_hardened.zip --episodes 200 --workers 2
+          east_start: 0.07
+          end_slots: 0.995
+          narrow_aisle: 0.725
+          narrow_slots: 0.955
+          north_standard: 0.945
+          south_standard: 0.105
+          two_rows_any: 0.95
+          wide_slots: 0.535
+        curve: reports/training/victim_hardened_stage2_curve.csv
+        note: shipped as policies/victim_hardened.zip until stage 3c replaced it; it forgot the lot family
+          (family_200_unattacked)
+      stage_3:
+        sha256: 61a865dd39b306c2ffa4b70459563d84f02a508a2c5a4ddfe4e8b2f6d10e0d76
+        commit: 44c603293b0f8e93d736862d8a46177381e57468
+        config: configs/hardening_rl_stage3.yaml
+        command: advtest train victim --init policies/victim_hardened.zip --against safe,zero-sum,random,scripted-exit,none
+          --config configs/hardening_rl_stage3.yaml --out runs/victim_hardened_s3.zip
+        env_steps: 600000
+        wall_time_s: 608.6
+        eval_500:
+          safe: 0.996
+          zero-sum: 0.328
+          random: 0.642
+          scripted-exit: 0.692
+          none: 0.992
+        study_1000:
+          training: 1.0
+          safe: 0.999
+          zero-sum: 0.292
+          random: 0.642
+          scripted-exit: 0.691
+        family_200_unattacked:
+          east_start: 1.0
+          end_slots: 1.0
+          narrow_aisle: 0.94
+          narrow_slots: 1.0
+          north_standard: 1.0
+          south_standard: 1.0
+          two_rows_any: 0.985
+          wide_slots: 1.0
+        ship_rule: '>= 0.97 nominal and >= 0.90 against safe over 1000 episodes and >= 0.95 in every member
+          of scenarios/family over 200: failed (narrow_aisle 0.94); not shipped'
+        curve: reports/training/victim_hardened_stage3_curve.csv
+        note: kept at 450k steps (best score); trained with --out runs/victim_hardened_s3.zip, the init
+          of stages 3b and 3c
+      stage_3b_attempt:
+        sha256: 7bcb4be6d14d456df6263b75e7cb6dcf8af569d914faf6ad28a3bf9ea9302e76
+        commit: fa108b7f2e6b6204c36f321b58a68a5599501500
+        config: configs/hardening_rl_stage3b.yaml
+        command: advtest train victim --init runs/victim_hardened_s3.zip --against safe,zero-sum,random,scripted-exit,none
+          --config configs/hardening_rl_stage3b.yaml --out runs/victim_hardened_s3b.zip
+        init: runs/victim_hardened_s3.zip
+        env_steps: 300000
+        wall_time_s: 290.3
+        eval_500:
+          safe: 0.996
+          zero-sum: 0.328
+          random: 0.642
+          scripted-exit: 0.692
+          none: 0.988
+        curve: reports/training/victim_hardened_stage3b_attempt_curve.csv
+        kept: 'its starting weights (stage 3): no 100-episode evaluation scored above the start'
+        ship_rule: 'not applied: its kept weights are stage 3 (narrow_aisle 94.0%), which failed it'

@@ -206,6 +206,12 @@ def test_shipped_hardened_victim_meets_its_bars() -> None:
     against_safe = evaluate_victim(victim, "adjacent_exit", 40, seed=4242, adversary=safe)
     assert against_safe.success_rate >= 0.65, against_safe
     assert evaluate_victim(victim, "nominal", 40, seed=4243).success_rate >= 0.85
+    # The lots an earlier hardened victim forgot (7.0% east_start, 10.5% south_standard over
+    # 200 episodes): the shipped one parks in them.
+    for member in ("east_start", "south_standard"):
+        rate = evaluate_victim(victim, f"scenarios/family/{member}.yaml", 40,
+                               seed=4244).success_rate
+        assert rate >= 0.85, (member, rate)
 
 
 @pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
