@@ -686,6 +686,17 @@ policies:
       south_standard: 1.0
       two_rows_any: 0.96
       wide_slots: 1.0
+    fresh_zero_sum_1000:
+      attack: advtest attack adjacent_exit --victim policies/victim_hardened.zip --reward zero-sum --seed
+        1 (300k PPO steps, 68 s)
+      run: advtest run adjacent_exit --victim policies/victim_hardened.zip --adversary <its zip> --episodes
+        1000 --workers 2
+      victim_success: 0.19
+      ci95:
+      - 0.167
+      - 0.215
+      bar: 0.7
+      adversary_victim_contact_rate: 0.799
     stages:
       stage_1:
         sha256: 12cb52c92554a8a68c082c4e1142040790b8b04a6eabb8a9dce5879f5318194b
