@@ -793,8 +793,9 @@ policies:
         ship_rule: '>= 0.97 nominal and >= 0.90 against safe over 1000 episodes and >= 0.95 in every member
           of scenarios/family over 200: failed (narrow_aisle 0.94); not shipped'
         curve: reports/training/victim_hardened_stage3_curve.csv
-        note: kept at 450k steps (best score); trained with --out runs/victim_hardened_s3.zip, the init
-          of stages 3b and 3c
+        note: kept at 450k steps (best score); its --init policies/victim_hardened.zip was stage 2, shipped
+          under that name then (sha256 in stage_2); trained with --out runs/victim_hardened_s3.zip, the
+          init of stages 3b and 3c
       stage_3b_attempt:
         sha256: 7bcb4be6d14d456df6263b75e7cb6dcf8af569d914faf6ad28a3bf9ea9302e76
         commit: fa108b7f2e6b6204c36f321b58a68a5599501500
