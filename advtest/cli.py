@@ -92,9 +92,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a victim against a scenario's adversaries")
     p.add_argument("scenario", help="scenario file or shipped stem")
     p.add_argument("--adversary", default="none",
-                   help="none, random, scripted-exit, zero-sum, safe (shipped), a .zip, or "
-                        "trained:zero-sum / trained:safe (trained against --victim in this "
-                        "scenario, cached; see `advtest attack`) (default none)")
+                   help="none, random, scripted-exit, zero-sum, safe (shipped: trained "
+                        "against victim_rl in adjacent_exit), zero-sum-family, safe-family "
+                        "(shipped: trained against victim_rl over scenarios/attack_family), a "
+                        ".zip, or trained:zero-sum / trained:safe (trained against --victim in "
+                        "this scenario, cached; see `advtest attack`) (default none)")
     p.add_argument("--episode", type=_non_negative, default=None,
                    help="replay only this episode index of the run (with the run's --seed)")
     _add_run_options(p, episodes=100, out="runs/latest")

@@ -589,14 +589,14 @@ policies:
       mean_steps: 20.68
       deterministic: true
   adversary_safe_family.zip:
-    sha256: d5b7296ff1f28932ce8fa967e6fe9e45fa3c6972ec891521967e2e3634584158
+    sha256: 5705eb02f8f77be2a0e787e6f84c0d5503e4228fa5ca475eaa81c6691e455f47
     algorithm: PPO
     advtest_version: 0.1.0
     stable_baselines3: 2.9.2
     torch: 2.13.0+cpu
-    commit: ebf3288ff8b591ec9994a42ecbb594acfd21c47c
+    commit: 9bc440ea803d1c798ca42e842d3e225a30357d41
     env_version: 1
-    created: '2026-12-16T11:59:47+00:00'
+    created: '2026-12-16T15:00:39+00:00'
     role: adversary
     reward: safe
     env_id: advtest/AdversarialParking-v1
@@ -607,25 +607,27 @@ policies:
     victim_sha256: 5b2e028dd3ec090ca8f57def25990301c5aa1a27b0df9373980e443445c1734f
     scenario: scenarios/attack_family
     kept_checkpoint:
-      env_steps: 140000
-      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.2184 and block_time_steps
-        <= 1.4185
+      env_steps: 180000
+      rule: lowest victim success among the periodic evaluations with collisions_env <= 0.2184 and collisions_all
+        <= 0.757 and block_time_steps <= 1.4185
       exploration: gSDE (sde_sample_freq 16); shipped as the plain deterministic MLP
     env_steps: 400000
     init: policies/adversary_zero_sum_family.zip
-    wall_time_s: 123.9
+    wall_time_s: 178.5
     curve: reports/training/adversary_safe_family_curve.csv
     net_arch:
     - 128
     - 128
+    training_reward: R_A = -R_V + R_r + R_s with R_r = -2 per contact with the victim and -1 per collision
+      with a parked car, wall or another adversary, R_s = -0.05 per step in Ar_tgt
     eval_500:
-      victim_success: 0.05
-      adversary_victim_contact_rate: 0.946
-      victim_collision_rate: 0.95
-      collisions_all: 0.958
+      victim_success: 0.632
+      adversary_victim_contact_rate: 0.36
+      victim_collision_rate: 0.364
+      collisions_all: 0.362
       collisions_env: 0.0
-      block_time_steps: 1.552
-      timeout_rate: 0.0
+      block_time_steps: 0.558
+      timeout_rate: 0.004
   victim_hardened.zip:
     sha256: d5b7ed034a162239fd33f94c90961497a6ac317f7c59f9abc902eb228235ffda
     algorithm: PPO

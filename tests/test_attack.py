@@ -141,3 +141,20 @@ def test_shipped_adversary_provenance_uses_the_victim_sha256_recorded_at_trainin
         "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")
     assert study.adversary_provenance("x", "2" * 64, "a" * 64, "adjacent_exit") == (
         "trained against this victim in this scenario")
+
+
+def test_provenance_of_a_family_adversary_names_the_family_of_a_member(monkeypatch):
+    """Trained over a folder: its members are named as such, other scenarios are transfers."""
+    import advtest.harness.study as study
+
+    entries = {"adv_family.zip": {"sha256": "3" * 64, "victim": "victim_rl",
+                                  "victim_sha256": "a" * 64,
+                                  "scenario": "scenarios/attack_family"}}
+    monkeypatch.setattr(study, "read_manifest", lambda: entries)
+    assert study.adversary_provenance("x", "3" * 64, "a" * 64, "attack_east_start") == (
+        "trained against this victim over scenarios/attack_family, "
+        "of which this scenario is a member")
+    assert study.adversary_provenance("x", "3" * 64, "a" * 64, "adjacent_exit").startswith(
+        "transferred: trained against victim_rl")
+    assert study.adversary_provenance("x", "3" * 64, "b" * 64, "attack_east_start").startswith(
+        "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")

@@ -22,9 +22,12 @@ from advtest.pytest_plugin import Result, expectation_label
 pytest_plugins = ["pytester"]
 
 # pytester's in-process runs restore sys.modules afterwards; torch cannot be imported twice in
-# one process, so import what the runner needs here, before any inner session.
+# one process, so import what the runner needs here, before any inner session. SB3's seeding
+# imports torch._dynamo, which registers a TORCH_LIBRARY that cannot be registered twice: an
+# inner session that imported it first, then dropped it, failed the next one.
 import stable_baselines3  # noqa: E402, F401
 import torch  # noqa: E402, F401
+import torch._dynamo  # noqa: E402, F401
 import tqdm.auto  # noqa: E402, F401
 
 import advtest.agents.scripted  # noqa: E402, F401

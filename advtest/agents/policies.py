@@ -3,7 +3,7 @@
 Policy sources (``load_policy``'s ``spec``):
 
 - a kind: ``random``, ``scripted``, or a shipped policy (``victim``, ``hardened``, ``zero-sum``,
-  ``safe``, ``safe-scratch``);
+  ``safe``, ``zero-sum-family``, ``safe-family``, ``safe-scratch``);
 - a stable-baselines3 ``.zip`` path;
 - an ``.onnx`` path (run with onnxruntime: no pickle anywhere, ``advtest.agents.onnx_policy``);
 - ``package.module:attribute``, a factory or an object with ``predict``
@@ -145,6 +145,8 @@ SHIPPED_NAMES = {
     "victim": "victim.zip",
     "zero-sum": "adversary_zero_sum.zip",
     "safe": "adversary_safe.zip",
+    "zero-sum-family": "adversary_zero_sum_family.zip",
+    "safe-family": "adversary_safe_family.zip",
     "safe-scratch": "adversary_safe_scratch.zip",
     "victim_hardened": "victim_hardened.zip",
     "hardened": "victim_hardened.zip",

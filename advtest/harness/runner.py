@@ -46,7 +46,8 @@ from advtest.spaces import ENV_VERSION
 
 #: Episodes per lockstep chunk: the unit of work and of determinism.
 CHUNK = 16
-ADVERSARY_KINDS = ("none", "random", "scripted-exit", "zero-sum", "safe")
+ADVERSARY_KINDS = ("none", "random", "scripted-exit", "zero-sum", "safe", "zero-sum-family",
+                   "safe-family")
 
 
 class RunError(Exception):

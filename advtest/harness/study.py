@@ -153,8 +153,36 @@ def adversary_provenance(adversary: str, adversary_sha256: str | None,
     same_scenario = trained_scenario == scenario
     if same_victim and same_scenario:
         return "trained against this victim in this scenario"
+    if same_victim and scenario in _family_member_names(trained_scenario):
+        return (f"trained against this victim over {trained_scenario}, "
+                "of which this scenario is a member")
     return (f"transferred: trained against {label} (sha256 {str(trained_victim_sha)[:12]}) "
             f"in {trained_scenario}")
+
+
+def _family_member_names(trained_scenario: Any) -> set[str]:
+    """The scenario names of a folder an adversary was trained over (empty if not a folder).
+
+    The folder as recorded (relative to the working folder) or under the shipped scenarios
+    (``scenarios/attack_family`` is ``attack_family`` there).
+    """
+    if not isinstance(trained_scenario, str):
+        return set()
+    from advtest.paths import scenario_files, scenarios_dir
+    from advtest.scenario.loader import load_scenario
+
+    folder = Path(trained_scenario)
+    if not folder.is_dir():
+        folder = scenarios_dir() / Path(trained_scenario).name
+    if not folder.is_dir():
+        return set()
+    names = set()
+    for path in scenario_files(folder):
+        try:
+            names.add(load_scenario(path).name)
+        except Exception:  # noqa: BLE001 - an unreadable member names nothing
+            continue
+    return names
 
 
 def command_line() -> str:

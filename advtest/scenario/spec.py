@@ -58,7 +58,7 @@ if TYPE_CHECKING:
 #: registry (``advtest.metric_registry``) defines them.
 METRIC_NAMES: tuple[str, ...] = tuple(m.key for m in METRICS)
 AdversaryKind = Literal["none", "random", "scripted-exit", "zero-sum", "safe",
-                        "trained:zero-sum", "trained:safe"]
+                        "zero-sum-family", "safe-family", "trained:zero-sum", "trained:safe"]
 
 
 def _check_expect_key(value: object) -> str:
