@@ -280,6 +280,13 @@ def test_training_curve_forms(tmp_path):
         training_curve_figure([])
 
 
+def test_training_curve_marks_the_kept_checkpoint(tmp_path):
+    points = [(0, 0.9), (1000, 0.4), (2000, 0.7)]
+    marked = write_training_curve(points, tmp_path / "kept.svg", kept_steps=1000).read_text()
+    plain = write_training_curve(points, tmp_path / "plain.svg").read_text()
+    assert "kept checkpoint (1,000 steps)" in marked and "kept checkpoint" not in plain
+
+
 # --------------------------------------------------------------------------- reports
 
 

@@ -89,7 +89,9 @@ def train_adversary_command(reward: str, config: Path, out: Path, *, init: Path 
         "role": "adversary", "reward": reward, "env_id": ADVERSARIAL_ID, "config": str(config),
         "command": command, "victim": victim, "victim_sha256": trained_against,
         "scenario": scenario, **summary})
-    publish_adversary_curve(work_curve, curve_dir(out), name=out.stem)
+    kept = (summary.get("kept_checkpoint") or {}).get("env_steps")
+    publish_adversary_curve(work_curve, curve_dir(out), name=out.stem,
+                            kept_steps=int(kept) if kept is not None else None)
     print(f"saved {out} (sha256 {entry['sha256'][:12]}...)")
     return 0
 

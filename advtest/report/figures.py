@@ -464,7 +464,8 @@ def _curve_point(point: Any) -> tuple[float, float, dict[str, float]]:
     return float(steps), float(rate), by_alignment
 
 
-def _training_curve(points: Sequence[Any], title: str, main_label: str = "all") -> Figure:
+def _training_curve(points: Sequence[Any], title: str, main_label: str = "all",
+                    kept_steps: int | None = None) -> Figure:
     parsed = sorted((_curve_point(p) for p in points), key=lambda p: p[0])
     if not parsed:
         raise ValueError("training_curve_figure needs at least one point")
@@ -494,6 +495,9 @@ def _training_curve(points: Sequence[Any], title: str, main_label: str = "all") 
             linewidth=1.3,
             label=_plain(name),
         )
+    if kept_steps is not None:
+        ax.axvline(kept_steps, color="#444444", linestyle="--", linewidth=1.0,
+                   label=f"kept checkpoint ({kept_steps:,} steps)")
     ax.set_ylim(-2, 102)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success rate [%]")
@@ -523,15 +527,17 @@ def training_curve_figure(points: Sequence[Any], title: str = "Victim training")
 @_styled
 def write_training_curve(
     points: Sequence[Any], out_path: Path | str, title: str = "Victim training",
-    main_label: str = "all",
+    main_label: str = "all", kept_steps: int | None = None,
 ) -> Path:
     """Write :func:`training_curve_figure`'s plot to ``.svg`` or ``.png`` (by suffix).
+
+    ``kept_steps``: the env steps of the shipped checkpoint, drawn as a dashed vertical line.
 
     Raises:
         ValueError: If the suffix is neither ``.svg`` nor ``.png``.
     """
     out_path = _figure_path(out_path)
-    return _write(_training_curve(points, title, main_label), out_path)
+    return _write(_training_curve(points, title, main_label, kept_steps), out_path)
 
 
 def write_svg(svg: str, out_path: Path) -> Path:

@@ -34,14 +34,14 @@ def _read(curve_csv: Path) -> tuple[list[dict[str, str]], list[str]]:
 
 
 def _publish(curve_csv: Path, out_dir: Path, name: str, points: list[dict[str, Any]],
-             title: str, main_label: str = "all") -> list[Path]:
+             title: str, main_label: str = "all", kept_steps: int | None = None) -> list[Path]:
     """Copy the CSV and draw ``points`` as ``<name>_curve.svg`` and ``.png`` beside it."""
     from advtest.report.figures import write_training_curve
 
     target_csv = copy_curve_csv(curve_csv, out_dir, name)
     return [target_csv] + [
         write_training_curve(points, out_dir / f"{name}_curve{suffix}", title=title,
-                             main_label=main_label)
+                             main_label=main_label, kept_steps=kept_steps)
         for suffix in (".svg", ".png")
     ]
 
@@ -65,15 +65,19 @@ def publish_victim_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
 
 
 def publish_adversary_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
-                            name: str = "adversary") -> list[Path]:
-    """Copy an adversary's curve CSV and draw the victim's success against env steps."""
+                            name: str = "adversary", kept_steps: int | None = None) -> list[Path]:
+    """Copy an adversary's curve CSV and draw the victim's success against env steps.
+
+    ``kept_steps``: the kept checkpoint's env steps (its rule is in the config), marked.
+    """
     rows, _ = _read(curve_csv)
     points = [{"env_steps": int(r["env_steps"]), "success_rate": float(r["victim_success"])}
               for r in rows]
     if not points:
         return [copy_curve_csv(curve_csv, out_dir, name)]
     return _publish(curve_csv, out_dir, name, points,
-                    f"{name}: victim success against it vs adversary env steps")
+                    f"{name}: victim success against it vs adversary env steps",
+                    kept_steps=kept_steps)
 
 
 def publish_hardening_curve(curve_csv: Path, out_dir: Path = DEFAULT_OUT,
