@@ -249,6 +249,32 @@ def test_harden_rounds_smoke_writes_rounds_and_report(tmp_path: Path, monkeypatc
 
 
 @pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
+def test_ppo_harden_rounds_train_against_also_against_kinds(tmp_path: Path, monkeypatch) -> None:
+    import csv
+    import json
+
+    from advtest.commands.train import harden_rounds_command
+
+    monkeypatch.setattr("advtest.train.curves.DEFAULT_OUT", tmp_path / "curves")
+    adversary_config = _write(tmp_path / "adv.yaml", TINY_ADVERSARY)
+    ppo = {**TINY_VICTIM["ppo"], "total_timesteps": 256, "learning_rate": 1e-4,
+           "log_std_init": -1.0}
+    config = _write(tmp_path / "rounds.yaml", {
+        "method": "ppo", "seed": 2, "n_envs": 1, "nominal_floor": 0.0, "keep": "last",
+        "adversary_config": str(adversary_config), "also_against": ["random"], "ppo": ppo,
+        "eval": {"episodes": 2, "every": 256, "final_episodes": 2}})
+    out = tmp_path / "rounds"
+    assert harden_rounds_command(1, shipped_policy_path("victim"), out, config=config,
+                                 progress=False) == 0
+    row = json.loads((out / "rounds.json").read_text())[0]
+    assert row["also_against"] == ["random"] and row["victim_training"]["method"] == "PPO"
+    with (out / "round1" / "victim.work" / "curve.csv").open() as handle:
+        header = next(csv.reader(handle))
+    fresh = str(out / "round1" / "adversary.zip")
+    assert header[2:-1] == [fresh, "random", "none"]
+
+
+@pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")
 def test_ppo_hardening_smoke(tmp_path: Path, monkeypatch) -> None:
     from advtest.commands import train as commands
 

@@ -431,7 +431,10 @@ def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True
         # The victim trains against every round's fresh adversary so far (a growing
         # population, so that it does not forget earlier attacks) and the nominal lot.
         population = [str(out / f"round{k}" / "adversary.zip") for k in range(1, r + 1)]
-        summary = harden_victim(current, [*population, "none"], hardened, config=config,
+        # ``also_against``: kinds trained against in every round beside the population (e.g.
+        # the shipped safe adversary, so that the victim keeps braking for it).
+        also = [str(kind) for kind in cfg.get("also_against", [])]
+        summary = harden_victim(current, [*population, *also, "none"], hardened, config=config,
                                 progress=progress)
         after_v = load_victim(hardened)
         after = evaluate_pair(after_v, fresh, "adjacent_exit", cfg["eval"]["episodes"], 99)
@@ -455,6 +458,7 @@ def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True
             "victim_env_steps": summary["env_steps"],
             "victim_wall_time_s": summary["wall_time_s"],
             "population": population,
+            "also_against": also,
             "episodes": cfg["eval"]["episodes"],
             "config": str(config),
             "victim_training": _training_settings(cfg),
