@@ -272,6 +272,9 @@ def test_ppo_harden_rounds_train_against_also_against_kinds(tmp_path: Path, monk
         header = next(csv.reader(handle))
     fresh = str(out / "round1" / "adversary.zip")
     assert header[2:-1] == [fresh, "random", "none"]
+    report = (out / "report.md").read_text()
+    assert "(PPO) against every round's fresh adversary so far, `random`" in report
+    assert "keeping the last weights" in report and "| the last weights |" in report
 
 
 @pytest.mark.skipif(not shipped_policy_path("victim").exists(), reason="no shipped victim")

@@ -453,6 +453,7 @@ def harden_rounds(rounds: int, victim: Path, out: Path, *, progress: bool = True
             "shipped_safe_success_after": shipped_safe,
             "teacher_success_vs_fresh_adversary": teacher_rate,
             "kept_dagger_round": summary.get("best_round"),
+            "victim_kept": summary.get("kept"),
             "adversary_env_steps": trained["env_steps"],
             "adversary_wall_time_s": trained["wall_time_s"],
             "victim_env_steps": summary["env_steps"],
@@ -478,15 +479,21 @@ def _budget(row: dict[str, Any], who: str) -> str:
 def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
     from advtest.metrics import wilson_interval
 
+    last = rows[-1] if rows else {}
+    ppo = str(last.get("victim_training", {}).get("method", "")).startswith("PPO")
+    also = ", ".join(f"`{k}`" for k in last.get("also_against") or [])
+    against = "every round's fresh adversary so far" + (f", {also}" if also else "")
+    keeping = (f"keeping {last.get('victim_kept') or 'the best-scoring evaluation'}" if ppo
+               else "keeping the best DAgger round, or the round's starting victim when no "
+                    "round beats it")
     lines = ["# Iterated hardening", "",
              "Each round trains a fresh zero-sum adversary against the current victim, then "
-             "fine-tunes the victim against every round's fresh adversary so far and the nominal "
-             "scenario (`advtest harden`), keeping the best DAgger round, or the round's starting "
-             "victim when no round beats it. Success rates with Wilson 95% intervals, on fixed "
-             "seeds.", "",
+             f"fine-tunes the victim ({'PPO' if ppo else 'DAgger'}) against {against} and the "
+             f"unattacked scenario (`advtest harden`), {keeping}. Success rates with Wilson 95% "
+             "intervals, on fixed seeds.", "",
              "| round | vs fresh adversary, before | vs fresh adversary, after | nominal, after "
              "| vs shipped safe, after | teacher vs fresh adversary | victim kept "
-             "| fresh adversary: env steps, wall | victim DAgger: env steps, wall |",
+             "| fresh adversary: env steps, wall | victim fine-tuning: env steps, wall |",
              "|---|---|---|---|---|---|---|---|---|"]
 
     def cell(rate: float, n: int) -> str:
@@ -502,8 +509,8 @@ def _write_hardening_report(out: Path, rows: list[dict[str, Any]]) -> None:
         safe = row.get("shipped_safe_success_after")
         kept = row.get("kept_dagger_round")
         teacher = row.get("teacher_success_vs_fresh_adversary")
-        kept_text = ("—" if kept is None else "start (no round better)" if kept < 0
-                     else f"DAgger round {kept}")
+        kept_text = (row.get("victim_kept") or "—" if kept is None
+                     else "start (no round better)" if kept < 0 else f"DAgger round {kept}")
         lines.append(f"| {row['round']} | {cell(row['success_vs_fresh_adversary_before'], n)} | "
                      f"{cell(row['success_vs_fresh_adversary_after'], n)} | "
                      f"{cell(row['nominal_success_after'], n)} | "
