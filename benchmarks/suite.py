@@ -63,7 +63,7 @@ from advtest.envs.parking import ParkingEnv
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.runner import RunSpec, execute
-from advtest.paths import config_path
+from advtest.paths import DEFAULT_VICTIM, config_path
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
 from advtest.train.common import dummy_env, ppo_hyperparameters
 
@@ -350,7 +350,7 @@ def _version(dist: str) -> str:
 
 def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list[Figure]:
     """Figures (a), (b), (c): the three envs interleaved in one loop (benchmarks into ``out``)."""
-    victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
+    victim, victim_label = policy_or_stand_in([DEFAULT_VICTIM], victim_observation_space(),
                                               action_space())
     runners: dict[str, Runner] = {
         "parking": EnvRunner(gym.make(PARKING_ID, scenario=VICTIM_SCENARIO)),
@@ -382,7 +382,7 @@ def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list
 def bench_lockstep(rounds: int, chunk_s: float, out: list[pyperf.Benchmark],
                    n_layouts: int = 32) -> list[Figure]:
     """Figure (d): ``play_lockstep`` at batch 16 and batch 1, interleaved (into ``out``)."""
-    victim, victim_label = policy_or_stand_in(["victim"], victim_observation_space(),
+    victim, victim_label = policy_or_stand_in([DEFAULT_VICTIM], victim_observation_space(),
                                               action_space(), seed=0)
     adversary, adversary_label = policy_or_stand_in(
         ["zero-sum", "safe"], adversary_observation_space(), action_space(), seed=1)
@@ -484,8 +484,9 @@ def bench_attack(rounds: int, out: list[pyperf.Benchmark], processes: int = 2) -
     cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
     p = cfg["ppo"]
     try:
-        victim = load_policy("victim", victim_observation_space(), action_space()).predictor
-        note = "victim: shipped victim"
+        victim = load_policy(DEFAULT_VICTIM, victim_observation_space(),
+                             action_space()).predictor
+        note = f"victim: shipped {DEFAULT_VICTIM}"
     except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
 
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
@@ -548,7 +549,7 @@ def _timed_run(adversary: str, episodes: int, workers: int, seed: int = 0) -> tu
     """Wall seconds and simulated steps of one ``advtest run`` through the runner."""
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        outcome = execute(RunSpec(ADVERSARY_SCENARIO, "victim", adversary, episodes, seed),
+        outcome = execute(RunSpec(ADVERSARY_SCENARIO, DEFAULT_VICTIM, adversary, episodes, seed),
                           Path(tmp), workers=workers, progress=False)
         wall = time.perf_counter() - start
     return wall, sum(r.steps for r in outcome.records)
@@ -561,7 +562,7 @@ def bench_runs(highway_rate: float | None, quick: bool,
     Wall-clock figures (several processes): the ratio to highway-env is against its wall rate
     measured in the same invocation.
     """
-    if not shipped_policy_path("victim").exists():
+    if not shipped_policy_path(DEFAULT_VICTIM).exists():
         return [Figure("run_2w", None, "sim steps/s", note="skipped: no shipped victim")]
     keep = None
     adversary, label = "zero-sum", "shipped zero-sum adversary"
