@@ -322,6 +322,10 @@ def test_ppo_hardening_keep_last_ships_the_last_weights(tmp_path: Path, monkeypa
     assert all(bool((shipped["last"][k] == last[k]).all()) for k in weights)
     assert any(not bool((shipped["last"][k] == start[k]).all()) for k in weights)
     assert read_manifest(tmp_path)["last.zip"]["kept"] == "the last weights"
+    with pytest.raises(ValueError, match="DAgger keeps its best round"):
+        commands.harden_victim_command(init, "none", tmp_path / "d.zip", progress=False,
+                                       config=_write(tmp_path / "d.yaml", {**TINY_HARDENING,
+                                                                           "keep": "last"}))
     with pytest.raises(ValueError, match="keep must be best or last"):
         commands.harden_victim_command(init, "none", tmp_path / "x.zip", progress=False,
                                        config=_write(tmp_path / "x.yaml", {**settings,

@@ -286,14 +286,16 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
 
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
-    if cfg.get("method", "ppo") == "dagger":
-        return harden_victim_dagger(init, against, out, cfg, config=config, progress=progress)
-    p, ev = cfg["ppo"], cfg["eval"]
-    floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
     # Which weights ship: the best-scoring evaluation (the start included), or the last.
     keep = cfg.get("keep", "best")
     if keep not in ("best", "last"):
         raise ValueError(f"keep must be best or last, got {keep!r}")
+    if cfg.get("method", "ppo") == "dagger":
+        if keep != "best":
+            raise ValueError("keep: last is for PPO hardening; DAgger keeps its best round")
+        return harden_victim_dagger(init, against, out, cfg, config=config, progress=progress)
+    p, ev = cfg["ppo"], cfg["eval"]
+    floor = float(cfg.get("nominal_floor", NOMINAL_FLOOR))
     seed = int(cfg["seed"])
     mix = _mix_from(against, cfg)
     work = out.with_suffix(".work")
