@@ -33,6 +33,7 @@ from advtest.agents.scripted import episode_drivers
 from advtest.fileio import NotRegularFileError, check_regular, read_regular_text
 from advtest.harness.records import EpisodeRecord, RecordError, iter_records
 from advtest.harness.seeding import episode_seed
+from advtest.interrupts import deferred
 from advtest.paths import DEFAULT_VICTIM, resolve_scenario
 from advtest.progress import progress_bar
 from advtest.scenario.loader import load_scenario
@@ -687,11 +688,11 @@ def _chunk_results(spec: RunSpec, chunks: list[int], workers: int, backend: str,
         for start in chunks:
             yield play_chunk(start)
         return
-    yield from _ordered(
-        lambda pool, start: pool.submit(play_chunk, start),
-        ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
-                            initargs=(spec, predictors, os.getpid())),
-        chunks, workers, spec.episodes)
+    with deferred():
+        pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
+                                   initargs=(spec, predictors, os.getpid()))
+    yield from _ordered(lambda pool, start: pool.submit(play_chunk, start), pool, chunks,
+                        workers, spec.episodes)
 
 
 def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
@@ -703,9 +704,12 @@ def _ordered(submit: Callable[[Any, int], Future], pool: ProcessPoolExecutor,
     next_index = 0
     try:
         while next_index < len(chunks):
-            while queue and len(futures) < 2 * workers:
-                start = queue.pop(0)
-                futures[submit(pool, start)] = start
+            # Submitting starts worker processes and queue threads: a SIGTERM is held back
+            # until that is done (advtest.interrupts).
+            with deferred():
+                while queue and len(futures) < 2 * workers:
+                    start = queue.pop(0)
+                    futures[submit(pool, start)] = start
             finished, _ = wait(list(futures), return_when=FIRST_COMPLETED)
             for future in finished:
                 start = futures.pop(future)
