@@ -23,7 +23,7 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from advtest import __version__
+from advtest import __version__, interrupts
 from advtest.paths import DEFAULT_VICTIM
 
 
@@ -317,8 +317,6 @@ def _on_sigterm(signum: int, frame: object) -> None:
         # The exception can be swallowed where Python ignores errors (an at-fork hook, a
         # __del__): deliver the signal again until main() has caught it.
         threading.Thread(target=_redeliver_sigterm, name="advtest-sigterm", daemon=True).start()
-    from advtest import interrupts
-
     if interrupts.deferring():  # e.g. starting worker processes: raised when that ends
         interrupts.defer(Terminated())
         return
