@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 import yaml
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback
+from suite import RolloutTimer  # benchmarks/suite.py: this folder is on sys.path (a script)
 
 from advtest.agents.policies import load_policy
 from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
@@ -27,24 +27,6 @@ from advtest.spaces import action_space, victim_observation_space
 from advtest.train.common import ppo_hyperparameters
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-class Phases(BaseCallback):
-    """Wall time in rollouts and between them (the updates)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.rollout_s = 0.0
-        self._start = 0.0
-
-    def _on_rollout_start(self) -> None:
-        self._start = time.perf_counter()
-
-    def _on_rollout_end(self) -> None:
-        self.rollout_s += time.perf_counter() - self._start
-
-    def _on_step(self) -> bool:
-        return True
 
 
 def main(argv: list[str]) -> None:
@@ -67,7 +49,7 @@ def main(argv: list[str]) -> None:
                 policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
                                "log_std_init": ppo["log_std_init"]},
                 **ppo_hyperparameters(ppo))
-    phases = Phases()
+    phases = RolloutTimer()
     steps = ppo["n_steps"] * n_envs * rollouts
     start = time.perf_counter()
     model.learn(steps, callback=phases)

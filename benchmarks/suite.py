@@ -415,26 +415,28 @@ def _victim_ppo_config() -> tuple[dict[str, Any], list[int]]:
     return ppo, list(cfg.get("net_arch", [256, 256]))
 
 
+class RolloutTimer(BaseCallback):
+    """An SB3 callback summing the wall time spent in rollouts (the rest of ``learn``: updates)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rollout_s = 0.0
+        self._t = 0.0
+
+    def _on_rollout_start(self) -> None:
+        self._t = time.perf_counter()
+
+    def _on_rollout_end(self) -> None:
+        self.rollout_s += time.perf_counter() - self._t
+
+    def _on_step(self) -> bool:
+        return True
+
+
 def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) -> Figure:
     """Figure (e): SB3 PPO learning on Parking-v0 with ``n_envs`` SubprocVecEnv workers."""
     ppo, arch = _victim_ppo_config()
     log_std = ppo.pop("log_std_init")
-
-    class Timer(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.rollout_s = 0.0
-            self._t = 0.0
-
-        def _on_rollout_start(self) -> None:
-            self._t = time.perf_counter()
-
-        def _on_rollout_end(self) -> None:
-            self.rollout_s += time.perf_counter() - self._t
-
-        def _on_step(self) -> bool:
-            return True
-
     # A partial of an advtest class: the SubprocVecEnv workers unpickle it by reference to
     # advtest, not to this file (which they could not import by name).
     vec = make_vec_env(functools.partial(ParkingEnv, VICTIM_SCENARIO), n_envs=n_envs, seed=0,
@@ -445,7 +447,7 @@ def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) ->
                     **ppo)
         per_rollout = ppo["n_steps"] * n_envs
         total = max(1, round(total_steps / per_rollout)) * per_rollout
-        timer = Timer()
+        timer = RolloutTimer()
         start = time.perf_counter()
         model.learn(total_timesteps=total, callback=timer)
         elapsed = time.perf_counter() - start

@@ -48,6 +48,7 @@ from advtest.train.victim import (
     Dataset,
     behaviour_clone,
     collect,
+    config_keep,
     config_weights,
     evaluate_victim,
     teacher_factory,
@@ -287,9 +288,7 @@ def harden_victim(init: Path, against: list[str], out: Path, *, config: Path = D
     torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config).read_text(encoding="utf-8"))
     # Which weights ship: the best-scoring evaluation (the start included), or the last.
-    keep = cfg.get("keep", "best")
-    if keep not in ("best", "last"):
-        raise ValueError(f"keep must be best or last, got {keep!r}")
+    keep = config_keep(cfg)
     if cfg.get("method", "ppo") == "dagger":
         if keep != "best":
             raise ValueError("keep: last is for PPO hardening; DAgger keeps its best round")

@@ -125,6 +125,14 @@ def config_weights(cfg: dict[str, Any], scenarios: list[str]) -> list[float] | N
     return [float(named.get(stem, 1.0)) for stem in stems]
 
 
+def config_keep(cfg: dict[str, Any]) -> str:
+    """``keep:`` of a training config: which PPO weights ship, ``best`` (default) or ``last``."""
+    keep = cfg.get("keep", "best")
+    if keep not in ("best", "last"):
+        raise ValueError(f"keep must be best or last, got {keep!r}")
+    return keep
+
+
 def config_shaping(cfg: dict[str, Any]) -> dict[str, float]:
     """``shaping:`` of a victim config, checked as ``ParkingEnv`` checks its keywords.
 
@@ -434,9 +442,7 @@ def train_victim(config_path: Path, out: Path, init: Path | None = None,
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
-    keep = cfg.get("keep", "best")  # which PPO weights ship: the best evaluated, or the last
-    if keep not in ("best", "last"):
-        raise ValueError(f"keep must be best or last, got {keep!r}")
+    keep = config_keep(cfg)
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     work = out.with_suffix(".work")
     work.mkdir(parents=True, exist_ok=True)
