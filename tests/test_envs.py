@@ -479,7 +479,21 @@ def test_victim_config_shaping_terms_are_checked():
     both = config_shaping({"shaping": {"alignment_bonus": 1, "collision_penalty": 0.5}})
     assert both == {"alignment_bonus": 1.0, "collision_penalty": 0.5}
     assert "collision penalty of 0.5" in shaping_description(both)
-    with pytest.raises(ValueError, match="unknown shaping terms"):
+    with pytest.raises(ValueError, match="shaping: unknown term"):
         config_shaping({"shaping": {"alignment_bonnus": 1}})
-    with pytest.raises(ValueError, match="finite number"):
+    with pytest.raises(ValueError, match=r"shaping\.collision_penalty must be a finite number"):
         config_shaping({"shaping": {"collision_penalty": -1}})
+
+
+@pytest.mark.parametrize("value", [True, "0.5", None, float("inf"), -0.1])
+def test_weights_sections_share_one_check(value):
+    """Shaping and safe-reward weights refuse the same values (one validator behind both)."""
+    from advtest.envs.parking import ParkingEnv
+    from advtest.train.victim import config_shaping
+
+    with pytest.raises(ValueError, match=r"shaping\.alignment_bonus must be a finite number"):
+        config_shaping({"shaping": {"alignment_bonus": value}})
+    with pytest.raises(ValueError, match=r"safe_reward\.block must be a finite number"):
+        SafeReward.from_config({"block": value})
+    with pytest.raises(ValueError, match="alignment_bonus must be a finite number"):
+        ParkingEnv(alignment_bonus=value)

@@ -224,6 +224,9 @@ def test_no_invariant_violation_under_random_and_ramming_drivers(layout, hz, see
 
 # -- the multi-agent view ------------------------------------------------------------------------
 
+# ``pettingzoo.test`` imports PettingZoo's own classic games, whose modules warn about
+# PettingZoo's deprecated creation API on import: PettingZoo's warning, not advtest's.
+@pytest.mark.filterwarnings("ignore:The old environment creation API:DeprecationWarning")
 @pytest.mark.parametrize("scenario", ["adjacent_exit", "both_sides_exit"])
 def test_pettingzoo_parallel_env_passes_the_api_test(scenario):
     from pettingzoo.test import parallel_api_test

@@ -78,7 +78,15 @@ def test_a_resume_that_replays_nothing_reports_the_runs_wall_time(tmp_path: Path
     assert run_file["wall_time_s"] == pytest.approx(first.wall_time_s, abs=1e-3)
     again = execute(spec, tmp_path, resume=True, progress=False)
     assert again.resumed_from == CHUNK
-    assert again.wall_time_s >= first.wall_time_s - 1e-3  # not the resume's few milliseconds
+    # Exactly the recorded time (rounded as run.json keeps it), not plus the resume's own.
+    assert again.wall_time_s == run_file["wall_time_s"]
+    assert json.loads((tmp_path / "run.json").read_text()) == run_file
+    # A complete run of a partial last chunk replays nothing either.
+    odd = RunSpec(ADJ, "scripted", "random", episodes=CHUNK + 3, seed=3)
+    execute(odd, tmp_path / "odd", workers=1, progress=False)
+    odd_file = json.loads((tmp_path / "odd" / "run.json").read_text())
+    assert execute(odd, tmp_path / "odd", resume=True, progress=False).wall_time_s == \
+        odd_file["wall_time_s"]
     # A fresh (not resumed) run over the same folder times itself only.
     (tmp_path / "run.json").write_text(json.dumps({**run_file, "wall_time_s": 1e6}))
     fresh = execute(spec, tmp_path, workers=1, progress=False)

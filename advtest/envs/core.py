@@ -25,7 +25,7 @@ collision              -1 when the victim touches anything (terminates)
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -75,6 +75,32 @@ PARTY_OF = {
 }
 
 
+def checked_weights(section: Any, terms: Sequence[str], where: str,
+                    meaning: str = "") -> dict[str, float]:
+    """The reward weights a config section gives, by name, as floats (absent ones left out).
+
+    The one check behind every weights section (``safe_reward:`` of an adversary config,
+    ``shaping:`` of a victim config, ``ParkingEnv``'s keywords): a mapping of known ``terms``,
+    each a finite number >= 0. Booleans and strings are refused (YAML reads ``yes`` and ``"1"``
+    as those, and neither is a weight). ValueError names ``where.term`` and the value.
+    """
+    if not isinstance(section, Mapping):
+        raise ValueError(f"{where} must be a mapping of {', '.join(terms)}, got {section!r}")
+    unknown = sorted(map(str, set(section) - set(terms)))
+    if unknown:
+        raise ValueError(f"{where}: unknown term(s) {', '.join(unknown)}; "
+                         f"terms are {', '.join(terms)}")
+    values: dict[str, float] = {}
+    for key, value in section.items():
+        if isinstance(value, bool) or not isinstance(value, int | float | np.floating
+                                                         | np.integer) \
+                or not math.isfinite(value) or value < 0:
+            size = f" ({meaning})" if meaning else ""
+            raise ValueError(f"{where}.{key} must be a finite number >= 0{size}, got {value!r}")
+        values[key] = float(value)
+    return values
+
+
 @dataclass(frozen=True)
 class SafeReward:
     """The weights of the safe adversary's regularisers (``safe_reward:`` in an adversary config).
@@ -99,21 +125,8 @@ class SafeReward:
         """Weights from a config section (None: the paper's); ValueError names a bad entry."""
         if section is None:
             return cls()
-        if not isinstance(section, dict):
-            raise ValueError(f"safe_reward must be a mapping of {', '.join(SAFE_REWARD_TERMS)}, "
-                             f"got {section!r}")
-        unknown = sorted(set(section) - set(SAFE_REWARD_TERMS))
-        if unknown:
-            raise ValueError(f"safe_reward: unknown term(s) {', '.join(map(str, unknown))}; "
-                             f"terms are {', '.join(SAFE_REWARD_TERMS)}")
-        values: dict[str, float] = {}
-        for key, value in section.items():
-            if isinstance(value, bool) or not isinstance(value, int | float) \
-                    or not math.isfinite(value) or value < 0:
-                raise ValueError(f"safe_reward.{key} must be a finite number >= 0 (a penalty's "
-                                 f"size), got {value!r}")
-            values[key] = float(value)
-        return cls(**values)
+        return cls(**checked_weights(section, SAFE_REWARD_TERMS, "safe_reward",
+                                     "a penalty's size"))
 
     def describe(self) -> str:
         """One line for a manifest: the safe reward with these weights."""

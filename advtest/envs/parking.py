@@ -11,7 +11,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from advtest.envs.core import Match
+from advtest.envs.core import Match, checked_weights
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import (
     ACTION_HIGH,
@@ -29,21 +29,14 @@ __all__ = ["ACTION_HIGH", "ACTION_LOW", "SHAPING_TERMS", "ParkingEnv", "action_s
 SHAPING_TERMS = ("alignment_bonus", "collision_penalty")
 
 
-def checked_shaping(terms: Mapping[str, Any] | None, where: str = "") -> dict[str, float]:
-    """Every shaping term as a float (absent: 0).
+def checked_shaping(terms: Mapping[str, Any] | None, where: str = "shaping") -> dict[str, float]:
+    """Every shaping term as a float (absent: 0), checked by ``advtest.envs.core.checked_weights``.
 
     ValueError on an unknown name or a value that is not a finite number >= 0 (named
-    ``where + name`` in the message).
+    ``where.name`` in the message).
     """
-    terms = terms or {}
-    unknown = set(terms) - set(SHAPING_TERMS)
-    if unknown:
-        raise ValueError(f"unknown shaping terms {sorted(unknown)}; known: {list(SHAPING_TERMS)}")
-    checked = {name: float(terms.get(name, 0.0)) for name in SHAPING_TERMS}
-    for name, value in checked.items():
-        if not (value >= 0.0 and np.isfinite(value)):
-            raise ValueError(f"{where}{name} must be a finite number >= 0, got {value!r}")
-    return checked
+    given = checked_weights({} if terms is None else terms, SHAPING_TERMS, where)
+    return {name: given.get(name, 0.0) for name in SHAPING_TERMS}
 
 
 class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):

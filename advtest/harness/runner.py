@@ -621,7 +621,9 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     start_time = time.time()
     resumed_from = len(done)
     first_chunk = (resumed_from // CHUNK) * CHUNK
-    chunks = [c for c in spec.chunks() if c >= first_chunk]
+    # A complete run plays nothing (not even its last, partial chunk again).
+    chunks = [c for c in spec.chunks() if c >= first_chunk] if resumed_from < spec.episodes \
+        else []
     kept = {"success": 0, "failure": 0}
     records = [_slim(r, kept) for r in done]
     bar = progress_bar(spec.episodes, initial=resumed_from, desc=label or spec.adversary,
@@ -644,7 +646,10 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     finally:
         handle.close()
         bar.close()
-    wall_s = earlier_s + time.time() - start_time
+    # A resume that played nothing keeps the run's recorded time exactly (its own few
+    # milliseconds of loading are not the run's).
+    wall_s = earlier_s if not chunks and earlier_s > 0.0 else \
+        earlier_s + time.time() - start_time
     try:
         # Complete: the run file also keeps the wall time of every session that played it, so
         # that a resume which replays nothing reports the run's time, not its own.

@@ -138,7 +138,7 @@ def config_shaping(cfg: dict[str, Any]) -> dict[str, float]:
 
     Absent: every term 0, the reward is R_V exactly.
     """
-    return checked_shaping(cfg.get("shaping"), where="shaping.")
+    return checked_shaping(cfg.get("shaping"), where="shaping")
 
 
 def shaping_description(terms: dict[str, float]) -> str | None:
