@@ -66,8 +66,11 @@ def to_controls(action: Sequence[float] | np.ndarray | None) -> tuple[float, flo
         values = action[:4].tolist()  # the same Python floats as float(v), at a fraction
     else:
         values = [float(v) for v in action[:4]]
-    a0, a1, a2, a3 = (min(max(v, -1.0), 1.0) for v in values)
-    return max(a0, 0.0), max(a1, 0.0), a2, 1.0 if a3 > 0.0 else 0.0
+    a0, a1, a2, a3 = values
+    # Clipped to [-1, 1], then throttle and brake to [0, 1] (written out: a generator here
+    # cost as much as the rest of the conversion).
+    return (max(min(max(a0, -1.0), 1.0), 0.0), max(min(max(a1, -1.0), 1.0), 0.0),
+            min(max(a2, -1.0), 1.0), 1.0 if a3 > 0.0 else 0.0)
 
 
 def from_controls(throttle: float, brake: float, steer: float, reverse: bool | float) -> np.ndarray:

@@ -158,19 +158,22 @@ class _Car:
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
-        b, state = self._b, self.vehicle.state
+        b, c_body, vehicle = self._b, self._c, self.vehicle
+        state = vehicle.state
         p = _cp.cpBodyGetPosition(b)
         angle = _cp.cpBodyGetAngle(b)
-        self.vehicle.set_centre(p.x, p.y, angle)
+        vehicle.set_centre(p.x, p.y, angle)
         c, s = math.cos(angle), math.sin(angle)
         v = _cp.cpBodyGetVelocity(b)
         speed = v.x * c + v.y * s
         omega = _cp.cpBodyGetAngularVelocity(b)
-        if self.undisturbed():
-            # Undisturbed: the car is where the bicycle model put it, at the period's end speed
-            # (the control velocity was the mid-period one).
-            speed = self.vehicle.v_end_m_s
-            omega = self.vehicle.yaw_rate(speed)
+        cv = _cp.cpBodyGetVelocity(c_body)
+        if (abs(v.x - cv.x) < 1e-6 and abs(v.y - cv.y) < 1e-6
+                and abs(omega - _cp.cpBodyGetAngularVelocity(c_body)) < 1e-6):
+            # Undisturbed (``undisturbed()``, inlined): the car is where the bicycle model put
+            # it, at the period's end speed (the control velocity was the mid-period one).
+            speed = vehicle.v_end_m_s
+            omega = vehicle.yaw_rate(speed)
         state.accel_long_m_s2 = (speed - state.speed_m_s) / dt_s
         state.accel_lat_m_s2 = speed * omega
         state.yaw_rate_rad_s = omega
@@ -260,6 +263,7 @@ class World:
             car.drive(0.0, 0.0)
         self.space.step(1e-6)  # detect overlaps present at the start
         self.new_contact_events.clear()
+        self._space_ptr = self.space._space
 
     # -- construction helpers -------------------------------------------------------------
     def _add_static_box(self, body: pymunk.Body, box: Box, category: Category) -> None:
@@ -379,19 +383,44 @@ class World:
         n = self._physics_steps_for_period()
         h = dt / n
         cars = self._cars
+        # The space's step without pymunk's wrapper (nothing is added or removed while the
+        # world steps, and there are no post-step callbacks: what the wrapper handles).
+        step, space = _cp.cpSpaceStep, self._space_ptr
         if n == self.substeps:
             # Far from everything: one command for the whole period (the midpoint rule).
             for car in cars:
                 car.drive(0.5, dt)
             for _ in range(n):
-                self.space.step(h)
+                step(space, h)
         else:
             # Near another shape: a command per physics step, so contacts act on the path.
+            # ``_Car.drive`` inlined, with each car's constants of the period taken once (the
+            # same expressions in the same order, so the same numbers).
+            get_angle, get_v, get_w = (_cp.cpBodyGetAngle, _cp.cpBodyGetVelocity,
+                                       _cp.cpBodyGetAngularVelocity)
+            set_v, set_w = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
+            plan = []
+            for car in cars:
+                v = car.vehicle
+                plan.append((car._b, car._c, v.v_start_m_s, v.v_end_m_s - v.v_start_m_s,
+                             math.tan(v.state.steer_rad), v.params.wheelbase_m, v._d))
+            cos, sin = math.cos, math.sin
             for k in range(n):
                 fraction = (k + 0.5) / n
-                for car in cars:
-                    car.drive(fraction, h)
-                self.space.step(h)
+                for b, c, v0, dv, tan_steer, wheelbase, d in plan:
+                    speed = v0 + dv * fraction
+                    omega = speed * tan_steer / wheelbase
+                    heading = get_angle(b) + 0.5 * omega * h
+                    ch, sh = cos(heading), sin(heading)
+                    velocity = (speed * ch - omega * d * sh, speed * sh + omega * d * ch)
+                    bv, cv = get_v(b), get_v(c)
+                    if (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
+                            and abs(get_w(b) - get_w(c)) < 1e-6):
+                        set_v(b, velocity)
+                        set_w(b, omega)
+                    set_v(c, velocity)
+                    set_w(c, omega)
+                step(space, h)
         self.physics_steps += n
         self._awaiting_impulse.clear()
         for car in cars:
