@@ -28,7 +28,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("advtest", "advtest: statistical regression gates for parking policies")
     group.addoption("--advtest-victim", default=None, metavar="PATH",
                     help="victim policy: a .zip or .onnx path, package.module:factory, or a "
-                         "kind (victim, scripted, random) "
+                         "kind (victim_rl, victim, victim_family, hardened, scripted, random) "
                          f"(default: {DEFAULT_VICTIM}, a shipped kind)")
     group.addoption("--advtest-episodes", type=int, default=None, metavar="N",
                     help=f"episodes per advtest run (default: {DEFAULT_EPISODES})")
