@@ -165,6 +165,8 @@ def test_random_specs_sample_valid_deterministic_layouts(spec, seed):
     layout = sample_layout(spec, seed)
     assert sample_layout(spec, seed) == layout
     assert json.dumps(sample_layout(spec, seed).to_dict()) == json.dumps(layout.to_dict())
+    # to_dict is a written-out asdict: the same dict, tuples and all.
+    assert repr(layout.to_dict()) == repr(dataclasses.asdict(layout))
     check_invariants(layout)
     assert json_round_trip(layout) == layout
     fixed = fix_layout_spec(spec, layout)

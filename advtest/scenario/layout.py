@@ -11,8 +11,9 @@ carry the scene they were played in and reports can redraw it from the records a
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Literal
 
 Alignment = Literal["front", "rear"]
@@ -149,6 +150,19 @@ class SuccessTolerances:
     speed_m_s: float = 0.3
 
 
+def _plain(obj: Any) -> Any:
+    """``dataclasses.asdict`` for this module's dataclasses (immutable leaves are shared)."""
+    if isinstance(obj, float | int | str | bool | None):
+        return obj
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, tuple | list):
+        return type(obj)(_plain(v) for v in obj)
+    if isinstance(obj, dict):
+        return {_plain(k): _plain(v) for k, v in obj.items()}
+    return copy.deepcopy(obj)
+
+
 @dataclass(frozen=True)
 class Layout:
     """One concrete scene: everything the world and the envs need, nothing random left."""
@@ -172,8 +186,12 @@ class Layout:
     block_rule: str = "centre"
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict (tuples become lists); ``from_dict`` inverts it exactly."""
-        return asdict(self)
+        """A JSON-ready dict (what ``dataclasses.asdict`` gives); ``from_dict`` inverts it exactly.
+
+        Written out rather than ``asdict``: every record carries its layout, and ``asdict``'s
+        generic deep copy cost as much as a third of a short episode's bookkeeping.
+        """
+        return _plain(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Layout:

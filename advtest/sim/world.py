@@ -583,22 +583,29 @@ class BoxTest:
     blocking area of every adversary on every step.
     """
 
-    __slots__ = ("_centre", "_corners", "_axes")
+    __slots__ = ("_centre", "_corners", "_axes", "_radius")
 
     def __init__(self, b: Box) -> None:
         c, s = math.cos(b.heading_rad), math.sin(b.heading_rad)
         self._centre = (c, s, b.x_m, b.y_m, b.length_m / 2.0, b.width_m / 2.0)
         self._corners = _corners(b.x_m, b.y_m, b.heading_rad, b.length_m, b.width_m)
         self._axes = ((c, s), (-s, c))
+        self._radius = math.hypot(b.length_m, b.width_m) / 2.0
 
     def __call__(self, vehicle: Vehicle, rule: str) -> bool:
         """Whether ``vehicle`` is in the box by ``rule`` (``centre`` or ``footprint``)."""
         x, y = vehicle.centre_xy()
+        c, s, bx, by, hl, hw = self._centre
+        dx, dy = x - bx, y - by
         if rule == "centre":
-            c, s, bx, by, hl, hw = self._centre
-            dx, dy = x - bx, y - by
             return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
-        h, p = vehicle.state.heading_rad, vehicle.params
+        p = vehicle.params
+        # Bounding circles 1 mm apart: the rectangles are apart by more than any rounding of
+        # the separating-axis test below, so its answer (False) is known without it.
+        reach = self._radius + math.hypot(p.length_m, p.width_m) / 2.0 + 1e-3
+        if dx * dx + dy * dy > reach * reach:
+            return False
+        h = vehicle.state.heading_rad
         ca, cb = _corners(x, y, h, p.length_m, p.width_m), self._corners
         c, s = math.cos(h), math.sin(h)
         for ax, ay in ((c, s), (-s, c), *self._axes):
