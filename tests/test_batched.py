@@ -87,7 +87,7 @@ def test_process_split_env_plays_the_same_matches_as_one_process():
 def test_box_test_answers_as_in_box():
     from advtest.scenario.layout import Box, Pose, VehicleParams
     from advtest.sim.vehicle import Vehicle
-    from advtest.sim.world import BoxTest
+    from advtest.sim.world import BoxTest, Footprint
 
     world = Match(sample_layout(ADJACENT_EXIT, 0)).world
     rng = np.random.default_rng(1)
@@ -99,5 +99,6 @@ def test_box_test_answers_as_in_box():
         for rule in ("centre", "footprint"):
             expected = world.in_box(car, box, rule)
             assert test(car, rule) == expected
+            assert test.hit(Footprint(car), rule) == expected  # one footprint, many boxes
             answers.add((rule, expected))
     assert len(answers) == 4  # both answers under both rules were exercised

@@ -38,6 +38,7 @@ from advtest.sim.world import (
     PENETRATION_TOLERANCE_M,
     BoxTest,
     Category,
+    Footprint,
     World,
     victim_ranges_batch,
 )
@@ -418,8 +419,9 @@ class Match:
         if self._variant_boxes:
             by_rule = self.tally.block_time_by_rule
             assert by_rule is not None
+            cars = [Footprint(a) for a in self.world.adversaries]  # once for every box
             for name, test, rule in self._variant_boxes:
-                if any(test(a, rule) for a in self.world.adversaries):
+                if any(test.hit(car, rule) for car in cars):
                     by_rule[name] += 1
 
         phi = self._potential()

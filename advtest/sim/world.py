@@ -575,12 +575,31 @@ def victim_ranges_batch(worlds: Sequence[World]) -> list[np.ndarray]:
     return out  # type: ignore[return-value]
 
 
+class Footprint:
+    """A car's footprint at one moment, for ``BoxTest.hit``: centre, corners, axes, radius."""
+
+    __slots__ = ("x", "y", "corners", "axes", "radius")
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        x, y = vehicle.centre_xy()
+        h, p = vehicle.state.heading_rad, vehicle.params
+        c, s = math.cos(h), math.sin(h)
+        hl, hw = p.length_m / 2.0, p.width_m / 2.0
+        self.x, self.y = x, y
+        # ``_corners(x, y, h, length, width)``, with its cosine and sine kept for the axes.
+        self.corners = [(x + c * dx - s * dy, y + s * dx + c * dy)
+                        for dx, dy in ((-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw))]
+        self.axes = ((c, s), (-s, c))
+        self.radius = math.hypot(p.length_m, p.width_m) / 2.0
+
+
 class BoxTest:
     """``World.in_box`` for one fixed box, with the box's constants computed once.
 
     The same arithmetic in the same order as ``Box.contains`` (rule ``centre``) and
     ``_rects_overlap`` (rule ``footprint``), so the same answers; the hot loops call it for the
-    blocking area of every adversary on every step.
+    blocking area of every adversary on every step (``hit`` with one ``Footprint`` per car and
+    step serves several boxes).
     """
 
     __slots__ = ("_centre", "_corners", "_axes", "_radius")
@@ -594,24 +613,33 @@ class BoxTest:
 
     def __call__(self, vehicle: Vehicle, rule: str) -> bool:
         """Whether ``vehicle`` is in the box by ``rule`` (``centre`` or ``footprint``)."""
-        x, y = vehicle.centre_xy()
+        if rule == "centre":
+            x, y = vehicle.centre_xy()
+            c, s, bx, by, hl, hw = self._centre
+            dx, dy = x - bx, y - by
+            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+        return self.hit(Footprint(vehicle), rule)
+
+    def hit(self, car: Footprint, rule: str) -> bool:
+        """``self(vehicle, rule)`` for the car whose footprint ``car`` is."""
         c, s, bx, by, hl, hw = self._centre
-        dx, dy = x - bx, y - by
+        dx, dy = car.x - bx, car.y - by
         if rule == "centre":
             return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
-        p = vehicle.params
         # Bounding circles 1 mm apart: the rectangles are apart by more than any rounding of
         # the separating-axis test below, so its answer (False) is known without it.
-        reach = self._radius + math.hypot(p.length_m, p.width_m) / 2.0 + 1e-3
+        reach = self._radius + car.radius + 1e-3
         if dx * dx + dy * dy > reach * reach:
             return False
-        h = vehicle.state.heading_rad
-        ca, cb = _corners(x, y, h, p.length_m, p.width_m), self._corners
-        c, s = math.cos(h), math.sin(h)
-        for ax, ay in ((c, s), (-s, c), *self._axes):
-            pa = [px * ax + py * ay for px, py in ca]
-            pb = [px * ax + py * ay for px, py in cb]
-            if max(pa) < min(pb) or max(pb) < min(pa):
+        (a0x, a0y), (a1x, a1y), (a2x, a2y), (a3x, a3y) = car.corners
+        (b0x, b0y), (b1x, b1y), (b2x, b2y), (b3x, b3y) = self._corners
+        for ax, ay in (*car.axes, *self._axes):
+            pa0, pa1, pa2, pa3 = a0x * ax + a0y * ay, a1x * ax + a1y * ay, \
+                a2x * ax + a2y * ay, a3x * ax + a3y * ay
+            pb0, pb1, pb2, pb3 = b0x * ax + b0y * ay, b1x * ax + b1y * ay, \
+                b2x * ax + b2y * ay, b3x * ax + b3y * ay
+            if max(pa0, pa1, pa2, pa3) < min(pb0, pb1, pb2, pb3) or \
+                    max(pb0, pb1, pb2, pb3) < min(pa0, pa1, pa2, pa3):
                 return False
         return True
 
