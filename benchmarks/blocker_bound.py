@@ -145,11 +145,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--scenario", default="adjacent_exit")
-    parser.add_argument("--victim", action="append", help="victim kinds/zips (repeatable)")
+    parser.add_argument("--victim", action="append",
+                        help="victim kinds/zips (repeatable; default victim_rl and hardened; "
+                             "none: only the teachers)")
     parser.add_argument("--teacher", action="append", choices=sorted(TEACHERS),
                         help="also drive a privileged teacher as the victim (repeatable)")
     args = parser.parse_args(argv)
-    victims = args.victim or ["victim_rl", "hardened"]
+    victims = [v for v in (args.victim or ["victim_rl", "hardened"]) if v != "none"]
     factory, _ = layout_factory(args.scenario)
     layouts = [factory(episode_seed(args.seed, i)) for i in range(args.episodes)]
     t0 = time.perf_counter()
