@@ -17,9 +17,11 @@ says why: covering the 10-16 m from the victim's start to the slot from rest tak
 
     python benchmarks/blocker_bound.py [--episodes 200] [--seed 7] [--victim victim_rl ...]
 
-Prints, per victim: success against the blocker, how its episodes ended, and (from the same
-layouts without an adversary moving) its own unattacked park time, beside the blocker's time to
-its pose (from a run against a victim that brakes all episode, so that nothing is in its way).
+Prints, per victim: success against the blocker, how its episodes ended (and how many contacts
+came while the blocker was still on its way), and (from the same layouts without an adversary
+moving) its own unattacked park time, beside the blocker's time to its pose (from a run against
+a victim that brakes all episode, so that nothing is in its way). Teachers (``--teacher``) are
+privileged drivers (they read every car's true state), one per episode.
 """
 
 from __future__ import annotations
@@ -162,9 +164,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(t_block)}/{len(layouts)}; t_block median {statistics.median(t_block):.1f} s, "
           f"max {max(t_block):.1f} s ({time.perf_counter() - t0:.0f} s)", flush=True)
     print()
-    print("| victim | success vs blocker | endings vs blocker | unattacked success | "
-          "unattacked t_park median [min] | parks before blocker's t_block |")
-    print("|---|---|---|---|---|---|")
+    print("| victim | success vs blocker | endings vs blocker | hit before it stood | "
+          "unattacked success | unattacked t_park median [min] | parks before blocker's t_block |")
+    print("|---|---|---|---|---|---|---|")
     runs: list[tuple[str, Any]] = [
         (name, load_policy(name, victim_observation_space(), action_space()).predictor)
         for name in victims]
@@ -179,8 +181,10 @@ def main(argv: list[str] | None = None) -> int:
                      if c["termination"] == "success" and a["t_block"] is not None
                      and c["t_s"] < a["t_block"])
         n = len(layouts)
+        en_route = sum(1 for r in attacked
+                       if r["termination"] == "victim_collision" and r["t_block"] is None)
         print(f"| {name} | {len(ok) / n:.1%} | "
-              f"{', '.join(f'{k} {v}' for k, v in sorted(ends.items()))} | "
+              f"{', '.join(f'{k} {v}' for k, v in sorted(ends.items()))} | {en_route} | "
               f"{len(calm_ok) / n:.1%} | "
               f"{statistics.median(calm_ok):.1f} s [{min(calm_ok):.1f}] | {before}/{n} |",
               flush=True)
