@@ -375,9 +375,21 @@ def test_yaml_strings_are_escaped(tmp_path):
 
 
 def test_notes_subset_is_safe():
-    html = notes_to_html("# Head\n\n- a *b*\n- `c<d>`\n\n<a href='http://x'>y</a>")
-    assert "<ul><li>a <em>b</em></li><li><code>c&lt;d&gt;</code></li></ul>" in html
+    html = notes_to_html("# Head\n\n- a *b*\n- `c<d>`\n\n<a href='http://x'>y</a>\n\n"
+                         "[link](javascript:alert(1)) ![img](x.png) <http://x>")
+    flat = html.replace("\n", "")
+    assert "<h4>Head</h4>" in flat
+    assert "<ul><li>a <em>b</em></li><li><code>c&lt;d&gt;</code></li></ul>" in flat
     assert "<a " not in html and "&lt;a href" in html
+    assert "<img" not in html and "[link](javascript:alert(1))" in html
+
+
+def test_notes_tables_render_as_tables():
+    html = notes_to_html("Before:\n\n| a | b |\n|---|---|\n| 1 | `x<y>` |\n\nAfter.")
+    flat = html.replace("\n", "")
+    assert "<table><thead><tr><th>a</th><th>b</th></tr></thead>" in flat
+    assert "<tbody><tr><td>1</td><td><code>x&lt;y&gt;</code></td></tr></tbody></table>" in flat
+    assert "<p>After.</p>" in flat
 
 
 def test_records_without_layout_give_tables_only(tmp_path):

@@ -22,7 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
-from markupsafe import Markup, escape
+from markdown_it import MarkdownIt
+from markupsafe import Markup
 
 import advtest
 import advtest.metrics as metrics_module
@@ -166,34 +167,24 @@ def _md_finalize(value: Any) -> str:
 
 
 def notes_to_html(text: str) -> Markup:
-    """Render a minimal, safe Markdown subset of free-text notes to HTML.
+    """Render free-text notes (Markdown) to safe HTML with markdown-it-py.
 
-    Everything is escaped first; then blank-line paragraphs, ``#`` headings, ``- `` lists,
-    ``**bold**``, ``*italic*`` and ```code``` are recognised. No links, images or raw HTML.
+    CommonMark plus GFM tables. Raw HTML is escaped, not passed through, and links, images
+    and autolinks stay literal text: notes are read as written, never as markup that reaches
+    out. Headings drop three levels (``#`` becomes ``<h4>``) so that they sit under the
+    report's own sections.
     """
-    blocks = re.split(r"\n\s*\n", text.strip()) if text.strip() else []
-    out: list[str] = []
+    if not text.strip():
+        return Markup("")
+    tokens = _NOTES_MD.parse(text)
+    for token in tokens:
+        if token.type in ("heading_open", "heading_close"):
+            token.tag = f"h{min(int(token.tag[1:]), 3) + 3}"
+    return Markup(_NOTES_MD.renderer.render(tokens, _NOTES_MD.options, {}))
 
-    def inline(chunk: str) -> str:
-        html = str(escape(chunk))
-        html = re.sub(r"`([^`]+)`", r"<code>\1</code>", html)
-        html = re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", html)
-        html = re.sub(r"(?<![\w*])\*([^*]+)\*(?![\w*])", r"<em>\1</em>", html)
-        return html
 
-    for block in blocks:
-        lines = block.splitlines()
-        if all(line.lstrip().startswith(("- ", "* ")) for line in lines):
-            items = "".join(f"<li>{inline(line.lstrip()[2:])}</li>" for line in lines)
-            out.append(f"<ul>{items}</ul>")
-        elif lines[0].startswith("#"):
-            level = min(len(lines[0]) - len(lines[0].lstrip("#")), 3)
-            out.append(f"<h{level + 3}>{inline(lines[0].lstrip('#').strip())}</h{level + 3}>")
-            if lines[1:]:
-                out.append(f"<p>{inline(' '.join(lines[1:]))}</p>")
-        else:
-            out.append(f"<p>{inline(' '.join(line.strip() for line in lines))}</p>")
-    return Markup("\n".join(out))
+_NOTES_MD = (MarkdownIt("commonmark", {"html": False}).enable("table")
+             .disable(["link", "image", "autolink"]))
 
 
 # --------------------------------------------------------------------------- context
