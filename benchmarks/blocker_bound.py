@@ -12,8 +12,8 @@ A victim can then succeed only by parking before the blocker is in place: once t
 covered, entering the slot means a contact, and a contact ends the episode as a failure. So the
 success against the blocker bounds what a zero-sum adversary can leave *any* victim, and the time
 the blocker needs (``t_block``) against the time a victim needs to park unattacked (``t_park``)
-says why: covering the 10-16 m from the victim's start to the slot from rest takes at least
-4.1 s at the vehicles' 2 m/s^2 and 3 m/s, before the victim has turned in and stopped.
+says why: driving the 10-16 m from the victim's start to the slot from rest to rest takes at
+least 4.5-6.5 s (2 m/s^2 up, 4 m/s^2 down, 3 m/s top), before any turning in.
 
     python benchmarks/blocker_bound.py [--episodes 200] [--seed 7] [--victim victim_rl ...]
 

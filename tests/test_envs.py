@@ -495,5 +495,16 @@ def test_weights_sections_share_one_check(value):
         config_shaping({"shaping": {"alignment_bonus": value}})
     with pytest.raises(ValueError, match=r"safe_reward\.block must be a finite number"):
         SafeReward.from_config({"block": value})
-    with pytest.raises(ValueError, match="alignment_bonus must be a finite number"):
+    with pytest.raises(ValueError, match="^alignment_bonus must be a finite number"):
         ParkingEnv(alignment_bonus=value)
+
+
+def test_weights_accept_numpy_numbers_and_hint_at_yaml_text():
+    from advtest.train.victim import config_shaping
+
+    assert SafeReward.from_config({"block": np.float32(0.5), "collision": np.int64(2)}) == \
+        SafeReward(collision=2.0, block=0.5)
+    with pytest.raises(ValueError, match="write 1.0e-3"):
+        config_shaping({"shaping": {"alignment_bonus": "1e-3"}})
+    with pytest.raises(ValueError, match="finite number"):
+        SafeReward.from_config({"block": 10**400})

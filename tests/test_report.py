@@ -382,6 +382,8 @@ def test_notes_subset_is_safe():
     assert "<ul><li>a <em>b</em></li><li><code>c&lt;d&gt;</code></li></ul>" in flat
     assert "<a " not in html and "&lt;a href" in html
     assert "<img" not in html and "[link](javascript:alert(1))" in html
+    kept = notes_to_html('[a]: http://x "t"\n\nsee [a]')
+    assert "[a]: http://x" in kept and "<a " not in kept  # a reference stays as written
 
 
 def test_notes_tables_render_as_tables():

@@ -93,6 +93,42 @@ def test_a_resume_that_replays_nothing_reports_the_runs_wall_time(tmp_path: Path
     assert fresh.wall_time_s < 1e5
 
 
+def test_a_resume_without_a_recorded_time_records_none(tmp_path: Path) -> None:
+    """Records of unknown time (run.json lost its wall time): no resume claims to know it."""
+    spec = RunSpec(ADJ, "scripted", "random", episodes=CHUNK + 3, seed=3)
+    execute(spec, tmp_path, workers=1, progress=False)
+    run_file = json.loads((tmp_path / "run.json").read_text())
+    del run_file["wall_time_s"]
+    (tmp_path / "run.json").write_text(json.dumps(run_file))
+    for _ in range(2):
+        again = execute(spec, tmp_path, resume=True, progress=False)
+        assert again.wall_time_s > 0.0  # what this resume measured itself
+        assert "wall_time_s" not in json.loads((tmp_path / "run.json").read_text())
+
+
+def test_an_interrupted_session_keeps_its_time_for_the_resume(tmp_path: Path, monkeypatch) -> None:
+    import advtest.harness.runner as runner
+
+    spec = RunSpec(ADJ, "scripted", "random", episodes=2 * CHUNK, seed=3)
+    real = runner._chunk_results
+
+    def first_chunk_then_interrupt(*args, **kwargs):
+        for i, chunk in enumerate(real(*args, **kwargs)):
+            if i == 1:
+                raise KeyboardInterrupt
+            yield chunk
+
+    monkeypatch.setattr(runner, "_chunk_results", first_chunk_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        execute(spec, tmp_path, workers=1, progress=False)
+    first_s = json.loads((tmp_path / "run.json").read_text())["wall_time_s"]
+    assert first_s > 0.0
+    monkeypatch.setattr(runner, "_chunk_results", real)
+    outcome = execute(spec, tmp_path, resume=True, progress=False)
+    assert outcome.resumed_from == CHUNK
+    assert outcome.wall_time_s > first_s  # both sessions' time
+
+
 def test_resume_refuses_records_of_another_run(reference: Path, tmp_path: Path) -> None:
     (tmp_path / "episodes.jsonl").write_text(reference.read_text(encoding="utf-8"))
     with pytest.raises(RunError, match="another run"):

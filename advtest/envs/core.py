@@ -82,22 +82,31 @@ def checked_weights(section: Any, terms: Sequence[str], where: str,
 
     The one check behind every weights section (``safe_reward:`` of an adversary config,
     ``shaping:`` of a victim config, ``ParkingEnv``'s keywords): a mapping of known ``terms``,
-    each a finite number >= 0. Booleans and strings are refused (YAML reads ``yes`` and ``"1"``
-    as those, and neither is a weight). ValueError names ``where.term`` and the value.
+    each a finite number >= 0 (Python or numpy). Booleans and strings are refused (YAML reads
+    ``yes`` as true, and ``1e-3`` without a dot as a string: neither is a weight). ValueError
+    names ``where.term`` (``term`` alone for an empty ``where``) and the value.
     """
+    label = where or "weights"
     if not isinstance(section, Mapping):
-        raise ValueError(f"{where} must be a mapping of {', '.join(terms)}, got {section!r}")
+        raise ValueError(f"{label} must be a mapping of {', '.join(terms)}, got {section!r}")
     unknown = sorted(map(str, set(section) - set(terms)))
     if unknown:
-        raise ValueError(f"{where}: unknown term(s) {', '.join(unknown)}; "
+        raise ValueError(f"{label}: unknown term(s) {', '.join(unknown)}; "
                          f"terms are {', '.join(terms)}")
     values: dict[str, float] = {}
     for key, value in section.items():
-        if isinstance(value, bool) or not isinstance(value, int | float | np.floating
-                                                         | np.integer) \
-                or not math.isfinite(value) or value < 0:
+        number = not isinstance(value, bool) and isinstance(
+            value, int | float | np.floating | np.integer)
+        try:
+            number = number and math.isfinite(value) and value >= 0
+        except OverflowError:  # an int too large for a float
+            number = False
+        if not number:
             size = f" ({meaning})" if meaning else ""
-            raise ValueError(f"{where}.{key} must be a finite number >= 0{size}, got {value!r}")
+            hint = (" (YAML reads a number like 1e-3 as text: write 1.0e-3)"
+                    if isinstance(value, str) else "")
+            name = f"{where}.{key}" if where else str(key)
+            raise ValueError(f"{name} must be a finite number >= 0{size}, got {value!r}{hint}")
         values[key] = float(value)
     return values
 

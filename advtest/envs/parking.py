@@ -64,7 +64,7 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0,
                  collision_penalty: float = 0.0) -> None:
         shaping = checked_shaping({"alignment_bonus": alignment_bonus,
-                                   "collision_penalty": collision_penalty})
+                                   "collision_penalty": collision_penalty}, where="")
         self.alignment_bonus = shaping["alignment_bonus"]
         self.collision_penalty = shaping["collision_penalty"]
         self.set_scenario(scenario)

@@ -608,6 +608,9 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
         done = _existing_prefix(path, spec, scenario_sha)
         if done and before is not None:
             earlier_s = float(before.get(WALL_TIME_KEY) or 0.0)
+    # Whether the time of every session that played the kept records is known (a folder from
+    # before run.json kept wall times, or with its run.json lost, has records of unknown time).
+    timed = not done or earlier_s > 0.0
     try:
         _write_json_atomic(out / RUN_FILE, inputs)
         # Rewrite the verified prefix (drops a torn last line or a partial tail).
@@ -629,6 +632,7 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     bar = progress_bar(spec.episodes, initial=resumed_from, desc=label or spec.adversary,
                        unit="ep", disable=not progress)
     successes = sum(r.success for r in records)
+    finished = False
     try:
         for chunk_records in _chunk_results(spec, chunks, workers, backend, address,
                                             predictors):
@@ -643,17 +647,27 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
                 # The postfix first: update() may write the line (the last one included).
                 bar.set_postfix(success=f"{successes / len(records):.1%}")
                 bar.update(1)
+        finished = True
     finally:
         handle.close()
         bar.close()
+        if not finished and timed and len(records) > resumed_from:
+            # Interrupted: keep this session's time beside its records, so that a resume
+            # reports the time of every session that played the run (best effort).
+            with deferred(), contextlib.suppress(OSError):
+                _write_json_atomic(out / RUN_FILE, {
+                    **inputs, WALL_TIME_KEY: round(earlier_s + time.time() - start_time, 3)})
     # A resume that played nothing keeps the run's recorded time exactly (its own few
     # milliseconds of loading are not the run's).
     wall_s = earlier_s if not chunks and earlier_s > 0.0 else \
         earlier_s + time.time() - start_time
     try:
-        # Complete: the run file also keeps the wall time of every session that played it, so
-        # that a resume which replays nothing reports the run's time, not its own.
-        _write_json_atomic(out / RUN_FILE, {**inputs, WALL_TIME_KEY: round(wall_s, 3)})
+        # Complete: the run file keeps the wall time of every session that played it, so that
+        # a resume which replays nothing reports the run's time, not its own; where some
+        # session's time is unknown (see ``timed``) no time is recorded, and each resume
+        # reports what it measured itself.
+        _write_json_atomic(out / RUN_FILE, {**inputs, WALL_TIME_KEY: round(wall_s, 3)}
+                           if timed else inputs)
     except OSError as exc:
         raise RunError(f"{out}: cannot write results: {exc.strerror or exc}") from None
     # The shas of what was loaded (None for given predictors and for random/scripted agents).

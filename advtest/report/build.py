@@ -169,10 +169,10 @@ def _md_finalize(value: Any) -> str:
 def notes_to_html(text: str) -> Markup:
     """Render free-text notes (Markdown) to safe HTML with markdown-it-py.
 
-    CommonMark plus GFM tables. Raw HTML is escaped, not passed through, and links, images
-    and autolinks stay literal text: notes are read as written, never as markup that reaches
-    out. Headings drop three levels (``#`` becomes ``<h4>``) so that they sit under the
-    report's own sections.
+    CommonMark plus GFM tables. Raw HTML is escaped, not passed through, and links, images,
+    autolinks and reference definitions stay literal text: notes are read as written, never
+    as markup that reaches out. Headings drop three levels (``#`` becomes ``<h4>``) so that
+    they sit under the report's own sections.
     """
     if not text.strip():
         return Markup("")
@@ -184,7 +184,7 @@ def notes_to_html(text: str) -> Markup:
 
 
 _NOTES_MD = (MarkdownIt("commonmark", {"html": False}).enable("table")
-             .disable(["link", "image", "autolink"]))
+             .disable(["link", "image", "autolink", "reference"]))
 
 
 # --------------------------------------------------------------------------- context

@@ -383,8 +383,10 @@ class World:
         n = self._physics_steps_for_period()
         h = dt / n
         cars = self._cars
-        # The space's step without pymunk's wrapper (nothing is added or removed while the
-        # world steps, and there are no post-step callbacks: what the wrapper handles).
+        # The space's step without pymunk's wrapper. The wrapper defers adds and removes made
+        # from callbacks, runs post-step callbacks and checks new bodies' mass and moment (done
+        # by the first step, in __init__). The world's callbacks add and remove nothing and
+        # register no post-step callbacks; a future one that did would need space.step again.
         step, space = _cp.cpSpaceStep, self._space_ptr
         if n == self.substeps:
             # Far from everything: one command for the whole period (the midpoint rule).
