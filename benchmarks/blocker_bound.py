@@ -79,8 +79,8 @@ class Blocker:
         layout = match.layout
         self.params = p = layout.adversary_params
         d = p.rear_axle_to_centre_m
-        obstacles = Obstacles.from_layout(layout, [])  # walls and parked cars, not the victim
-        obstacles.vehicle = p
+        # Walls and parked cars (not the victim), checked against the adversary's footprint.
+        obstacles = Obstacles(Obstacles.from_layout(layout, []).boxes, p)
         planner = HybridAStar(obstacles, layout.lot.bounds_m,
                               PlannerConfig(margins_m=(0.1, 0.05, 0.0)))
         a = match.world.adversaries[0].state

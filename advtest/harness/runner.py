@@ -651,16 +651,16 @@ def _execute(spec: RunSpec, out: Path, *, workers: int, backend: str, resume: bo
     finally:
         handle.close()
         bar.close()
+        session_s = time.time() - start_time
         if not finished and timed and len(records) > resumed_from:
             # Interrupted: keep this session's time beside its records, so that a resume
             # reports the time of every session that played the run (best effort).
             with deferred(), contextlib.suppress(OSError):
                 _write_json_atomic(out / RUN_FILE, {
-                    **inputs, WALL_TIME_KEY: round(earlier_s + time.time() - start_time, 3)})
+                    **inputs, WALL_TIME_KEY: round(earlier_s + session_s, 3)})
     # A resume that played nothing keeps the run's recorded time exactly (its own few
     # milliseconds of loading are not the run's).
-    wall_s = earlier_s if not chunks and earlier_s > 0.0 else \
-        earlier_s + time.time() - start_time
+    wall_s = earlier_s if not chunks and earlier_s > 0.0 else earlier_s + session_s
     try:
         # Complete: the run file keeps the wall time of every session that played it, so that
         # a resume which replays nothing reports the run's time, not its own; where some

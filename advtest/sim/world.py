@@ -158,7 +158,7 @@ class _Car:
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
-        b, c_body, vehicle = self._b, self._c, self.vehicle
+        b, vehicle = self._b, self.vehicle
         state = vehicle.state
         p = _cp.cpBodyGetPosition(b)
         angle = _cp.cpBodyGetAngle(b)
@@ -167,11 +167,9 @@ class _Car:
         v = _cp.cpBodyGetVelocity(b)
         speed = v.x * c + v.y * s
         omega = _cp.cpBodyGetAngularVelocity(b)
-        cv = _cp.cpBodyGetVelocity(c_body)
-        if (abs(v.x - cv.x) < 1e-6 and abs(v.y - cv.y) < 1e-6
-                and abs(omega - _cp.cpBodyGetAngularVelocity(c_body)) < 1e-6):
-            # Undisturbed (``undisturbed()``, inlined): the car is where the bicycle model put
-            # it, at the period's end speed (the control velocity was the mid-period one).
+        if self.undisturbed():
+            # Undisturbed: the car is where the bicycle model put it, at the period's end speed
+            # (the control velocity was the mid-period one).
             speed = vehicle.v_end_m_s
             omega = vehicle.yaw_rate(speed)
         state.accel_long_m_s2 = (speed - state.speed_m_s) / dt_s
@@ -586,11 +584,8 @@ class Footprint:
         x, y = vehicle.centre_xy()
         h, p = vehicle.state.heading_rad, vehicle.params
         c, s = math.cos(h), math.sin(h)
-        hl, hw = p.length_m / 2.0, p.width_m / 2.0
         self.x, self.y = x, y
-        # ``_corners(x, y, h, length, width)``, with its cosine and sine kept for the axes.
-        self.corners = [(x + c * dx - s * dy, y + s * dx + c * dy)
-                        for dx, dy in ((-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw))]
+        self.corners = _corners(x, y, h, p.length_m, p.width_m)
         self.axes = ((c, s), (-s, c))
         self.radius = math.hypot(p.length_m, p.width_m) / 2.0
 
@@ -615,19 +610,21 @@ class BoxTest:
 
     def __call__(self, vehicle: Vehicle, rule: str) -> bool:
         """Whether ``vehicle`` is in the box by ``rule`` (``centre`` or ``footprint``)."""
-        if rule == "centre":
-            x, y = vehicle.centre_xy()
-            c, s, bx, by, hl, hw = self._centre
-            dx, dy = x - bx, y - by
-            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+        if rule == "centre":  # no footprint needed (the hot loops' default rule)
+            return self._contains(*vehicle.centre_xy())
         return self.hit(Footprint(vehicle), rule)
+
+    def _contains(self, x: float, y: float) -> bool:
+        """``Box.contains(x, y)`` with the box's constants."""
+        c, s, bx, by, hl, hw = self._centre
+        dx, dy = x - bx, y - by
+        return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
 
     def hit(self, car: Footprint, rule: str) -> bool:
         """``self(vehicle, rule)`` for the car whose footprint ``car`` is."""
-        c, s, bx, by, hl, hw = self._centre
-        dx, dy = car.x - bx, car.y - by
         if rule == "centre":
-            return abs(c * dx + s * dy) <= hl and abs(-s * dx + c * dy) <= hw
+            return self._contains(car.x, car.y)
+        dx, dy = car.x - self._centre[2], car.y - self._centre[3]
         # Bounding circles 1 mm apart: the rectangles are apart by more than any rounding of
         # the separating-axis test below, so its answer (False) is known without it.
         reach = self._radius + car.radius + 1e-3
