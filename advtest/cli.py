@@ -298,44 +298,64 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM arrived (``kill PID``, ``Popen.terminate()``, systemd): unwind as for Ctrl-C."""
 
 
-_SIGTERM_HANDLED = threading.Event()  # set once main() has caught the Terminated
-_SIGTERM_SEEN = threading.Event()
+_SIGNAL_HANDLED = threading.Event()  # set once main() has caught the interrupt
+_SIGNAL_SEEN: list[int] = []  # the first SIGINT / SIGTERM of this command, once it came
+_HANDLER_PID: list[int] = []  # the process that installed the handlers
 
 
-_HANDLER_PID: list[int] = []  # the process that installed the handler
+def _interrupt_for(signum: int) -> KeyboardInterrupt:
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
-def _on_sigterm(signum: int, frame: object) -> None:
+def _on_signal(signum: int, frame: object) -> None:
+    """SIGINT and SIGTERM: raise in the main thread, and again until main() has caught it.
+
+    Python raises a signal's exception wherever the main thread is. Where it is inside a
+    pymunk contact callback (cffi), an at-fork hook or a ``__del__``, Python reports the
+    exception as unraisable and goes on, so one delivery is not enough.
+    """
     if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
-        # A forked worker, before its own handler is set (a signal pending at the fork is
+        # A forked worker, before its own handlers are set (a signal pending at the fork is
         # inherited): the run is going down, so go quietly.
         os._exit(128 + signum)
-    if _SIGTERM_HANDLED.is_set():
+    if _SIGNAL_HANDLED.is_set():
         return  # already unwinding
-    if not _SIGTERM_SEEN.is_set():
-        _SIGTERM_SEEN.set()
-        # The exception can be swallowed where Python ignores errors (an at-fork hook, a
-        # __del__): deliver the signal again until main() has caught it.
-        threading.Thread(target=_redeliver_sigterm, name="advtest-sigterm", daemon=True).start()
+    if not _SIGNAL_SEEN:
+        _SIGNAL_SEEN.append(signum)
+        threading.Thread(target=_redeliver, args=(signum,), name="advtest-interrupt",
+                         daemon=True).start()
     if interrupts.deferring():  # e.g. starting worker processes: raised when that ends
-        interrupts.defer(Terminated())
+        interrupts.defer(_interrupt_for(signum))
         return
-    raise Terminated
+    raise _interrupt_for(signum)
 
 
 def _quiet_unraisable(hook: object) -> object:
-    """An ``unraisablehook`` that drops a swallowed Terminated (it is delivered again)."""
+    """An ``unraisablehook`` that drops a swallowed interrupt (it is delivered again)."""
     def quiet(unraisable: object) -> None:
-        if isinstance(getattr(unraisable, "exc_value", None), Terminated):
+        if _SIGNAL_SEEN and isinstance(getattr(unraisable, "exc_value", None),
+                                       KeyboardInterrupt):
             return
         hook(unraisable)  # type: ignore[operator]
 
     return quiet
 
 
-def _redeliver_sigterm() -> None:
-    while not _SIGTERM_HANDLED.wait(1.0):
-        _thread.interrupt_main(signal.SIGTERM)
+def _redeliver(signum: int) -> None:
+    # Soon at first: a short run could otherwise end before the signal is delivered again.
+    delay_s = 0.05
+    while not _SIGNAL_HANDLED.wait(delay_s):
+        _thread.interrupt_main(signum)
+        delay_s = min(2 * delay_s, 1.0)
+
+
+def _interrupted(signum: int, when: str = "") -> int:
+    """Say the command was stopped, and return its exit code (130 for SIGINT, 143 SIGTERM)."""
+    _SIGNAL_HANDLED.set()
+    what = "terminated (SIGTERM)" if signum == signal.SIGTERM else "interrupted"
+    print(f"advtest: {what}{when}; records written so far are complete (use --resume)",
+          file=sys.stderr)
+    return 128 + signum
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -343,27 +363,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:
-        # SIGTERM unwinds like Ctrl-C: worker processes stopped, records so far kept.
-        _SIGTERM_HANDLED.clear()
-        _SIGTERM_SEEN.clear()
+        # SIGINT (Ctrl-C) and SIGTERM unwind the command: worker processes stopped, records
+        # so far kept. A SIGINT that is ignored (a background job) stays ignored.
+        _SIGNAL_HANDLED.clear()
+        _SIGNAL_SEEN.clear()
         _HANDLER_PID[:] = [os.getpid()]
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, _on_signal)}
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
         previous_hook = sys.unraisablehook
         sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
     try:
-        return _dispatch(args)
+        code = _dispatch(args)
+        if main_thread and _SIGNAL_SEEN:
+            # Every delivery of the signal was swallowed until the command ended: still
+            # report it (a supervisor that sent SIGTERM expects 143).
+            return _interrupted(_SIGNAL_SEEN[0], " as the command ended")
+        return code
     except KeyboardInterrupt as exc:
-        _SIGTERM_HANDLED.set()
-        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
-        print(f"advtest: {what}; records written so far are complete (use --resume)",
-              file=sys.stderr)
-        return 143 if isinstance(exc, Terminated) else 130
+        return _interrupted(signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
-        if _SIGTERM_SEEN.is_set():  # e.g. a worker that went down with the run: still SIGTERM
-            _SIGTERM_HANDLED.set()
-            print("advtest: terminated (SIGTERM); records written so far are complete (use "
-                  "--resume)", file=sys.stderr)
-            return 143
+        if main_thread and _SIGNAL_SEEN:  # e.g. a worker that went down with the run
+            return _interrupted(_SIGNAL_SEEN[0])
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
         from advtest.provenance import DirtyTreeError
@@ -382,8 +403,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
     finally:
         if main_thread:
-            _SIGTERM_HANDLED.set()
-            signal.signal(signal.SIGTERM, previous)
+            _SIGNAL_HANDLED.set()
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
             sys.unraisablehook = previous_hook
 
 

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
+import time
+
 import pytest
 
 from advtest import interrupts
@@ -26,20 +31,72 @@ def test_a_held_interrupt_is_raised_when_the_outermost_block_ends() -> None:
         pass
 
 
-def test_the_cli_sigterm_handler_holds_back_inside_a_deferred_block(monkeypatch) -> None:
+def test_the_cli_signal_handler_holds_back_inside_a_deferred_block(monkeypatch) -> None:
     from advtest import cli
 
     monkeypatch.setattr(cli, "_HANDLER_PID", [])
-    cli._SIGTERM_HANDLED.set()  # no re-delivery thread in this test
-    cli._SIGTERM_HANDLED.clear()
-    cli._SIGTERM_SEEN.set()
-    try:
-        with pytest.raises(cli.Terminated):
+    monkeypatch.setattr(cli, "_SIGNAL_SEEN", [signal.SIGTERM])  # no re-delivery thread
+    cli._SIGNAL_HANDLED.clear()
+    for signum, raised in ((signal.SIGTERM, cli.Terminated), (signal.SIGINT, KeyboardInterrupt)):
+        reached = False
+        with pytest.raises(raised):
             with interrupts.deferred():
-                cli._on_sigterm(15, None)  # held: returns
+                cli._on_signal(signum, None)  # held: returns
                 reached = True
         assert reached
-        with pytest.raises(cli.Terminated):
-            cli._on_sigterm(15, None)  # outside a block: raised at once
-    finally:
-        cli._SIGTERM_SEEN.clear()
+        with pytest.raises(raised):
+            cli._on_signal(signum, None)  # outside a block: raised at once
+
+
+@pytest.fixture
+def sigint_default():
+    """SIGINT as in a terminal (a background test run may have it ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_an_interrupt_swallowed_where_python_ignores_errors_is_delivered_again(
+        monkeypatch, capsys, sigint_default, signum, code) -> None:
+    # As in a pymunk contact callback (cffi drops what it raises): the first delivery is lost.
+    from advtest import cli
+
+    seen = []
+
+    def command(args):
+        try:
+            os.kill(os.getpid(), signum)
+            time.sleep(0.5)  # the handler runs here (on the main thread)
+        except KeyboardInterrupt as exc:
+            seen.append((type(exc), time.monotonic()))
+        for _ in range(500):  # the command goes on; the interrupt must come again
+            time.sleep(0.01)
+        seen.append("finished")
+        return 0
+
+    monkeypatch.setattr(cli, "_dispatch", command)
+    assert cli.main(["validate", "scenarios"]) == code
+    first, at = seen[0]
+    assert first is (cli.Terminated if signum == signal.SIGTERM else KeyboardInterrupt)
+    assert "finished" not in seen
+    assert "records written so far are complete" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_an_interrupt_swallowed_to_the_end_of_the_command_is_still_reported(
+        monkeypatch, capsys) -> None:
+    from advtest import cli
+
+    monkeypatch.setattr(cli, "_redeliver", lambda signum: None)  # every delivery swallowed
+
+    def command(args):
+        with contextlib.suppress(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.5)
+        return 0
+
+    monkeypatch.setattr(cli, "_dispatch", command)
+    assert cli.main(["validate", "scenarios"]) == 143
+    assert "terminated (SIGTERM) as the command ended" in capsys.readouterr().err

@@ -283,3 +283,25 @@ def test_training_shares_a_gsde_learners_weights_with_the_other_adversaries():
     obs = np.stack([env._obs(m, 1) for m in env.matches])
     np.testing.assert_allclose(env.co_policy.predict(obs)[0],
                                model.predict(obs, deterministic=True)[0], atol=1e-5)
+
+
+@pytest.mark.parametrize("raised", [KeyboardInterrupt, ZeroDivisionError])
+def test_what_a_contact_callback_raises_reaches_the_caller_after_the_step(monkeypatch, raised):
+    # pymunk's callbacks go through cffi, which prints and drops what they raise: a Ctrl-C or
+    # SIGTERM landing in one was lost (and the run went on), so the world holds it instead.
+    calls = []
+
+    def fail(self, arbiter):
+        calls.append(self.physics_steps)
+        raise raised
+
+    world = World(empty_lot(Pose(44.0 - 2.25 - 0.5, 0.0, 0.0)))
+    monkeypatch.setattr(World, "_track_penetration", fail)
+    with pytest.raises(raised):
+        for _ in range(50):
+            world.step(FULL_THROTTLE, ())
+    assert calls, "the car never touched the wall"
+    monkeypatch.undo()
+    steps = world.physics_steps
+    world.step(FULL_THROTTLE, ())  # held once: the next step raises only what it raises itself
+    assert world.physics_steps > steps

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -205,6 +205,7 @@ class World:
         #: Contacts that began during the last ``step`` call, with severity.
         self.new_contact_events: list[Contact] = []
         self._awaiting_impulse: dict[tuple[int, int], Contact] = {}
+        self._callback_error: BaseException | None = None  # see _guarded
         #: Deepest interpenetration of any two shapes seen so far [m] (>= 0).
         self.max_penetration_m = 0.0
         #: Physics steps taken so far.
@@ -233,8 +234,9 @@ class World:
             (Category.ADVERSARY, Category.WALL),
             (Category.ADVERSARY, Category.ADVERSARY),
         ):
-            self.space.on_collision(int(a), int(b), begin=self._on_begin,
-                                    pre_solve=self._on_pre_solve, post_solve=self._on_post_solve)
+            self.space.on_collision(int(a), int(b), begin=self._guarded(self._on_begin),
+                                    pre_solve=self._guarded(self._on_pre_solve),
+                                    post_solve=self._guarded(self._on_post_solve))
 
         n_static = len(self._static_boxes)
         n_boxes = n_static + len(self.adversaries)
@@ -260,6 +262,7 @@ class World:
             car.vehicle.command(0.0, 1.0, 0.0, False, self.dt_s)
             car.drive(0.0, 0.0)
         self.space.step(1e-6)  # detect overlaps present at the start
+        self._raise_callback_error()
         self.new_contact_events.clear()
         self._space_ptr = self.space._space
 
@@ -278,6 +281,29 @@ class World:
         self._static_boxes.append(box)
 
     # -- contact callbacks ----------------------------------------------------------------
+    def _guarded(self, callback: Callable[[pymunk.Arbiter, pymunk.Space, object], None],
+                 ) -> Callable[[pymunk.Arbiter, pymunk.Space, object], None]:
+        """``callback`` with what it raises held until the physics step returns.
+
+        pymunk calls contact callbacks through cffi, which reports an exception raised in one
+        as unraisable and carries on. A Ctrl-C or SIGTERM (``advtest.cli`` raises both in the
+        main thread, wherever it is) that lands inside a callback was lost that way, and the
+        run went on; so was any error of the callback's own.
+        """
+        def call(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+            try:
+                callback(arbiter, space, data)
+            except BaseException as exc:  # noqa: BLE001 - re-raised after the step
+                if self._callback_error is None:
+                    self._callback_error = exc
+
+        return call
+
+    def _raise_callback_error(self) -> None:
+        if self._callback_error is not None:
+            exc, self._callback_error = self._callback_error, None
+            raise exc
+
     def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         sa, sb = arbiter.shapes
         pair = (Category(sa.collision_type), Category(sb.collision_type))
@@ -422,6 +448,8 @@ class World:
                     set_w(c, omega)
                 step(space, h)
         self.physics_steps += n
+        if self._callback_error is not None:  # held by a contact callback (see _guarded)
+            self._raise_callback_error()
         self._awaiting_impulse.clear()
         for car in cars:
             car.sync(dt)
