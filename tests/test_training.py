@@ -375,3 +375,21 @@ def test_curves_of_shipped_policies_go_to_reports_and_others_beside_out(tmp_path
 
     assert curve_dir(policies_dir() / "adversary_zero_sum.zip") == curves.DEFAULT_OUT
     assert curve_dir(tmp_path / "mine" / "adversary.zip") == tmp_path / "mine"
+
+
+def test_plain_training_progress_counts_to_where_ppo_stops(monkeypatch, capsys) -> None:
+    # PPO collects whole rollouts, so a 100-step budget runs 2 x 64 steps: the last line said
+    # "128/100 steps (128%)".
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from advtest.train.common import learn_remaining
+
+    monkeypatch.setenv("ADVTEST_PROGRESS", "plain")
+    model = PPO("MlpPolicy", gym.make("CartPole-v1"), n_steps=64, batch_size=64, n_epochs=1,
+                seed=0, device="cpu")
+    assert learn_remaining(model, 100, 0, [], progress=True)
+    lines = [line for line in capsys.readouterr().err.splitlines()
+             if line.startswith("training: ")]
+    assert model.num_timesteps == 128
+    assert lines and lines[-1].startswith("training: 128/128 steps (100%)"), lines

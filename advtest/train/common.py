@@ -92,7 +92,11 @@ def learn_remaining(model: Any, total_steps: int, done0: int, callback: Any,
         # Not a terminal (CI, a log file): plain lines every 10% or 30 s, no carriage returns.
         from stable_baselines3.common.callbacks import BaseCallback
 
-        bar = progress_bar(remaining, desc="training", unit="steps")
+        # PPO collects whole rollouts: the last one runs past the budget, so count to where
+        # learning will stop (not to 102% of the budget).
+        rollout = int(getattr(model, "n_steps", 0) or 0) * int(getattr(model, "n_envs", 0) or 0)
+        bar = progress_bar(-(-remaining // rollout) * rollout if rollout > 0 else remaining,
+                           desc="training", unit="steps")
 
         class PlainLines(BaseCallback):
             def _on_step(self) -> bool:
