@@ -349,12 +349,21 @@ def _redeliver(signum: int) -> None:
         delay_s = min(2 * delay_s, 1.0)
 
 
-def _interrupted(signum: int, when: str = "") -> int:
+#: Commands that checkpoint as they train, and resume when run again with the same arguments.
+_RESUMED_BY_RERUN = ("train", "attack", "harden")
+
+
+def _interrupted(args: argparse.Namespace, signum: int, when: str = "") -> int:
     """Say the command was stopped, and return its exit code (130 for SIGINT, 143 SIGTERM)."""
     _SIGNAL_HANDLED.set()
     what = "terminated (SIGTERM)" if signum == signal.SIGTERM else "interrupted"
-    print(f"advtest: {what}{when}; records written so far are complete (use --resume)",
-          file=sys.stderr)
+    if hasattr(args, "resume"):
+        kept = "; records written so far are complete (use --resume)"
+    elif args.command in _RESUMED_BY_RERUN:
+        kept = "; its checkpoints are kept (the same command again continues from the last)"
+    else:
+        kept = ""
+    print(f"advtest: {what}{when}{kept}", file=sys.stderr)
     return 128 + signum
 
 
@@ -378,13 +387,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if main_thread and _SIGNAL_SEEN:
             # Every delivery of the signal was swallowed until the command ended: still
             # report it (a supervisor that sent SIGTERM expects 143).
-            return _interrupted(_SIGNAL_SEEN[0], " as the command ended")
+            return _interrupted(args, _SIGNAL_SEEN[0], " as the command ended")
         return code
     except KeyboardInterrupt as exc:
-        return _interrupted(signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+        return _interrupted(args, signal.SIGTERM if isinstance(exc, Terminated)
+                            else signal.SIGINT)
     except Exception as exc:  # noqa: BLE001 - user-facing errors become one clean line
         if main_thread and _SIGNAL_SEEN:  # e.g. a worker that went down with the run
-            return _interrupted(_SIGNAL_SEEN[0])
+            return _interrupted(args, _SIGNAL_SEEN[0])
         from advtest.agents.policies import PolicyError
         from advtest.harness.runner import RunError
         from advtest.provenance import DirtyTreeError

@@ -76,7 +76,7 @@ def test_an_interrupt_swallowed_where_python_ignores_errors_is_delivered_again(
         return 0
 
     monkeypatch.setattr(cli, "_dispatch", command)
-    assert cli.main(["validate", "scenarios"]) == code
+    assert cli.main(["run", "adjacent_exit"]) == code
     first, at = seen[0]
     assert first is (cli.Terminated if signum == signal.SIGTERM else KeyboardInterrupt)
     assert "finished" not in seen
@@ -98,5 +98,28 @@ def test_an_interrupt_swallowed_to_the_end_of_the_command_is_still_reported(
         return 0
 
     monkeypatch.setattr(cli, "_dispatch", command)
-    assert cli.main(["validate", "scenarios"]) == 143
+    assert cli.main(["run", "adjacent_exit"]) == 143
     assert "terminated (SIGTERM) as the command ended" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "hint"), [
+    (["run", "adjacent_exit"], "records written so far are complete (use --resume)"),
+    (["attack", "adjacent_exit"], "the same command again continues from the last"),
+    (["train", "adversary", "--reward", "safe", "--out", "x.zip"], "checkpoints are kept"),
+    (["validate", "scenarios"], None),
+])
+def test_the_interrupt_message_says_how_that_command_continues(monkeypatch, capsys, argv,
+                                                                hint) -> None:
+    from advtest import cli
+
+    def command(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_dispatch", command)
+    assert cli.main(argv) == 130
+    err = capsys.readouterr().err
+    assert err.startswith("advtest: interrupted")
+    if hint is None:
+        assert err.strip() == "advtest: interrupted"
+    else:
+        assert hint in err
