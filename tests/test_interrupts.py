@@ -5,7 +5,9 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -123,3 +125,17 @@ def test_the_interrupt_message_says_how_that_command_continues(monkeypatch, caps
         assert err.strip() == "advtest: interrupted"
     else:
         assert hint in err
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="POSIX signals to a child")
+@pytest.mark.parametrize(("name", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_the_signal_stress_script_sees_every_signal_handled(capsys, name, code) -> None:
+    # benchmarks/signal_stress.py behind threat_model.md's figures, on a few trials.
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        import signal_stress
+    finally:
+        sys.path.pop(0)
+    assert signal_stress.main(["--trials", "3", "--signal", name, "--seed", "1"]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert f"exit codes {{{code}: 3}}" in line, line  # none lost (a lost one exits 0)
