@@ -22,6 +22,7 @@ import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from advtest import __version__, interrupts
 from advtest.paths import DEFAULT_VICTIM
@@ -301,6 +302,9 @@ class Terminated(KeyboardInterrupt):
 _SIGNAL_HANDLED = threading.Event()  # set once main() has caught the interrupt
 _SIGNAL_SEEN: list[int] = []  # the first SIGINT / SIGTERM of this command, once it came
 _HANDLER_PID: list[int] = []  # the process that installed the handlers
+#: Seconds before a signal is delivered again when nothing reported it swallowed (a last
+#: resort: long enough for the unwinding it started to finish undisturbed).
+REDELIVER_AFTER_S = 2.0
 
 
 def _interrupt_for(signum: int) -> KeyboardInterrupt:
@@ -308,11 +312,13 @@ def _interrupt_for(signum: int) -> KeyboardInterrupt:
 
 
 def _on_signal(signum: int, frame: object) -> None:
-    """SIGINT and SIGTERM: raise in the main thread, and again until main() has caught it.
+    """SIGINT and SIGTERM: raise in the main thread, and again if that was swallowed.
 
     Python raises a signal's exception wherever the main thread is. Where it is inside a
     pymunk contact callback (cffi), an at-fork hook or a ``__del__``, Python reports the
-    exception as unraisable and goes on, so one delivery is not enough.
+    exception as unraisable and goes on: ``_quiet_unraisable`` then delivers it again at once.
+    Should some code swallow it without a word, a thread delivers it again every
+    ``REDELIVER_AFTER_S`` until main() has caught it.
     """
     if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
         # A forked worker, before its own handlers are set (a signal pending at the fork is
@@ -321,9 +327,10 @@ def _on_signal(signum: int, frame: object) -> None:
     if _SIGNAL_HANDLED.is_set():
         return  # already unwinding
     if not _SIGNAL_SEEN:
+        # Started before it is noted: a second signal during the start starts its own.
+        threading.Thread(target=_redeliver, args=(signum, _SIGNAL_HANDLED),
+                         name="advtest-interrupt", daemon=True).start()
         _SIGNAL_SEEN.append(signum)
-        threading.Thread(target=_redeliver, args=(signum,), name="advtest-interrupt",
-                         daemon=True).start()
     if interrupts.deferring():  # e.g. starting worker processes: raised when that ends
         interrupts.defer(_interrupt_for(signum))
         return
@@ -331,22 +338,44 @@ def _on_signal(signum: int, frame: object) -> None:
 
 
 def _quiet_unraisable(hook: object) -> object:
-    """An ``unraisablehook`` that drops a swallowed interrupt (it is delivered again)."""
+    """An ``unraisablehook`` that delivers a swallowed interrupt again instead of printing it."""
     def quiet(unraisable: object) -> None:
         if _SIGNAL_SEEN and isinstance(getattr(unraisable, "exc_value", None),
                                        KeyboardInterrupt):
+            if not _SIGNAL_HANDLED.is_set():
+                # From another thread, a moment later: raised here, inside the hook, it would
+                # be swallowed once more (and printed).
+                threading.Timer(0.001, _deliver, (_SIGNAL_SEEN[0], _SIGNAL_HANDLED)).start()
             return
         hook(unraisable)  # type: ignore[operator]
 
     return quiet
 
 
-def _redeliver(signum: int) -> None:
-    # Soon at first: a short run could otherwise end before the signal is delivered again.
-    delay_s = 0.05
-    while not _SIGNAL_HANDLED.wait(delay_s):
-        _thread.interrupt_main(signum)
-        delay_s = min(2 * delay_s, 1.0)
+_DELIVERY_LOCK = threading.Lock()  # a delivery again and its end (``_stop_delivering``)
+
+
+def _deliver(signum: int, handled: threading.Event) -> None:
+    with _DELIVERY_LOCK:
+        if not handled.is_set():
+            _thread.interrupt_main(signum)
+
+
+def _redeliver(signum: int, handled: threading.Event) -> None:
+    # ``handled`` is this command's event: a later main() in the same process has its own.
+    while not handled.wait(REDELIVER_AFTER_S):
+        _deliver(signum, handled)
+
+
+def _stop_delivering() -> None:
+    """No delivery after this; one made just before has its handler run here, by ours."""
+    with _DELIVERY_LOCK:
+        _SIGNAL_HANDLED.set()
+    _run_pending_handlers()
+
+
+def _run_pending_handlers() -> None:
+    """Nothing: Python runs the handlers of pending signals as a Python function starts."""
 
 
 #: Commands that checkpoint as they train, and resume when run again with the same arguments.
@@ -355,9 +384,11 @@ _RESUMED_BY_RERUN = ("train", "attack", "harden")
 
 def _interrupted(args: argparse.Namespace, signum: int, when: str = "") -> int:
     """Say the command was stopped, and return its exit code (130 for SIGINT, 143 SIGTERM)."""
-    _SIGNAL_HANDLED.set()
+    _stop_delivering()
     what = "terminated (SIGTERM)" if signum == signal.SIGTERM else "interrupted"
-    if hasattr(args, "resume"):
+    if when:
+        kept = ""  # the command had finished
+    elif hasattr(args, "resume"):
         kept = "; records written so far are complete (use --resume)"
     elif args.command in _RESUMED_BY_RERUN:
         kept = "; its checkpoints are kept (the same command again continues from the last)"
@@ -369,25 +400,33 @@ def _interrupted(args: argparse.Namespace, signum: int, when: str = "") -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``advtest`` console script."""
+    global _SIGNAL_HANDLED
     args = build_parser().parse_args(argv)
     main_thread = threading.current_thread() is threading.main_thread()
-    if main_thread:
-        # SIGINT (Ctrl-C) and SIGTERM unwind the command: worker processes stopped, records
-        # so far kept. A SIGINT that is ignored (a background job) stays ignored.
-        _SIGNAL_HANDLED.clear()
-        _SIGNAL_SEEN.clear()
-        _HANDLER_PID[:] = [os.getpid()]
-        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, _on_signal)}
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
-        previous_hook = sys.unraisablehook
-        sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
+    # SIGINT (Ctrl-C) and SIGTERM unwind the command: worker processes stopped, records so far
+    # kept. A SIGINT that is ignored (a background job) stays ignored. What is replaced is
+    # noted before it is, and replaced inside the try, so that a signal that comes at once
+    # still finds every handler restored by the finally.
+    previous: dict[int, Any] = {}
+    previous_hook = sys.unraisablehook
     try:
+        if main_thread:
+            # A new event: a redelivery thread of an earlier call in this process keeps its own.
+            _SIGNAL_HANDLED = threading.Event()
+            _SIGNAL_SEEN.clear()
+            _HANDLER_PID[:] = [os.getpid()]
+            previous[signal.SIGTERM] = signal.getsignal(signal.SIGTERM)
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                previous[signal.SIGINT] = signal.default_int_handler
+            sys.unraisablehook = _quiet_unraisable(previous_hook)  # type: ignore[assignment]
+            for signum in previous:
+                signal.signal(signum, _on_signal)
         code = _dispatch(args)
         if main_thread and _SIGNAL_SEEN:
             # Every delivery of the signal was swallowed until the command ended: still
             # report it (a supervisor that sent SIGTERM expects 143).
-            return _interrupted(args, _SIGNAL_SEEN[0], " as the command ended")
+            return _interrupted(args, _SIGNAL_SEEN[0],
+                                f" as the command ended (it had finished: exit status {code})")
         return code
     except KeyboardInterrupt as exc:
         return _interrupted(args, signal.SIGTERM if isinstance(exc, Terminated)
@@ -413,7 +452,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
     finally:
         if main_thread:
-            _SIGNAL_HANDLED.set()
+            _stop_delivering()  # before our handlers go, so that none is left pending
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
             sys.unraisablehook = previous_hook

@@ -28,15 +28,26 @@ def defer(exc: BaseException) -> None:
         _pending = exc
 
 
+def hold() -> None:
+    """Start holding interrupts back (``release`` ends it); ``deferred()`` without its cost."""
+    global _depth
+    _depth += 1
+
+
+def release() -> None:
+    """End one ``hold``; at the outermost, raise the interrupt held meanwhile, if any."""
+    global _depth, _pending
+    _depth -= 1
+    if _depth == 0 and _pending is not None:
+        exc, _pending = _pending, None
+        raise exc
+
+
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
     """Run the block with interrupt exceptions held back; raise the held one at its end."""
-    global _depth, _pending
-    _depth += 1
+    hold()
     try:
         yield
     finally:
-        _depth -= 1
-        if _depth == 0 and _pending is not None:
-            exc, _pending = _pending, None
-            raise exc
+        release()

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
+import _benchmarks
 import numpy as np
 import pytest
 
@@ -15,9 +13,7 @@ from advtest.harness.runner import RunSpec, execute
 from advtest.harness.seeding import episode_seed
 from advtest.spaces import from_controls
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "benchmarks"))
-baseline_bound = pytest.importorskip("baseline_bound")
+baseline_bound = _benchmarks.load("baseline_bound")
 
 EPISODES = 24
 

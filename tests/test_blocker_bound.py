@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
+import _benchmarks
 import pytest
 
 from advtest.envs.core import Match
@@ -13,9 +12,7 @@ from advtest.envs.scenarios import layout_factory
 from advtest.harness.seeding import episode_seed
 from advtest.scenario.layout import Box
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "benchmarks"))
-blocker_bound = pytest.importorskip("blocker_bound")
+blocker_bound = _benchmarks.load("blocker_bound")
 
 
 @pytest.mark.parametrize("i", [0, 2, 5])

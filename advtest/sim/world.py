@@ -39,6 +39,7 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
+from advtest.interrupts import hold, release
 from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
@@ -286,9 +287,10 @@ class World:
         """``callback`` with what it raises held until the physics step returns.
 
         pymunk calls contact callbacks through cffi, which reports an exception raised in one
-        as unraisable and carries on. A Ctrl-C or SIGTERM (``advtest.cli`` raises both in the
-        main thread, wherever it is) that lands inside a callback was lost that way, and the
-        run went on; so was any error of the callback's own.
+        as unraisable and carries on: an error of the callback's own was lost that way, and so
+        was a Ctrl-C raised in it by Python's default handler. (``advtest.cli``'s handlers
+        hold an interrupt that comes during ``step`` until its end instead, so that none is
+        raised in pymunk's own wrapper code either, where this guard cannot reach.)
         """
         def call(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
             try:
@@ -300,6 +302,7 @@ class World:
         return call
 
     def _raise_callback_error(self) -> None:
+        """Raise what a contact callback raised during the last step (once)."""
         if self._callback_error is not None:
             exc, self._callback_error = self._callback_error, None
             raise exc
@@ -406,7 +409,19 @@ class World:
                                      else None), dt)
         n = self._physics_steps_for_period()
         h = dt / n
-        cars = self._cars
+        # Interrupts held for the step: raised inside a contact callback (Python checks for
+        # signals as pymunk's callback wrapper starts), cffi would drop them.
+        hold()
+        try:
+            self._advance(n, h)
+        finally:
+            release()  # raises an interrupt that came during the step
+        self._raise_callback_error()
+        return [(event.a, event.b) for event in self.new_contact_events]
+
+    def _advance(self, n: int, h: float) -> None:
+        """``n`` physics steps of ``h`` seconds, the cars driven, then synced to their bodies."""
+        dt, cars = self.dt_s, self._cars
         # The space's step without pymunk's wrapper. The wrapper defers adds and removes made
         # from callbacks, runs post-step callbacks and checks new bodies' mass and moment (done
         # by the first step, in __init__). The world's callbacks add and remove nothing and
@@ -448,12 +463,9 @@ class World:
                     set_w(c, omega)
                 step(space, h)
         self.physics_steps += n
-        if self._callback_error is not None:  # held by a contact callback (see _guarded)
-            self._raise_callback_error()
         self._awaiting_impulse.clear()
         for car in cars:
             car.sync(dt)
-        return [(event.a, event.b) for event in self.new_contact_events]
 
     def outside_lot(self) -> list[str]:
         """Cars whose centre lies outside the lot's bounds (``victim``, ``adversary0``, ...)."""
