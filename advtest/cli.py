@@ -20,6 +20,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -342,10 +343,14 @@ def _quiet_unraisable(hook: object) -> object:
     def quiet(unraisable: object) -> None:
         if _SIGNAL_SEEN and isinstance(getattr(unraisable, "exc_value", None),
                                        KeyboardInterrupt):
-            if not _SIGNAL_HANDLED.is_set():
-                # From another thread, a moment later: raised here, inside the hook, it would
-                # be swallowed once more (and printed).
-                threading.Timer(0.001, _deliver, (_SIGNAL_SEEN[0], _SIGNAL_HANDLED)).start()
+            _IN_HOOK[0] += 1
+            try:
+                if not _SIGNAL_HANDLED.is_set():
+                    threading.Thread(target=_deliver_after_hook,
+                                     args=(_SIGNAL_SEEN[0], _SIGNAL_HANDLED), daemon=True,
+                                     name="advtest-interrupt-again").start()
+            finally:
+                _IN_HOOK[0] -= 1
             return
         hook(unraisable)  # type: ignore[operator]
 
@@ -359,6 +364,17 @@ def _deliver(signum: int, handled: threading.Event) -> None:
     with _DELIVERY_LOCK:
         if not handled.is_set():
             _thread.interrupt_main(signum)
+
+
+#: Set while the main thread is in ``_quiet_unraisable``'s delivery: an interrupt raised in
+#: the hook would be swallowed once more (and printed).
+_IN_HOOK = [0]
+
+
+def _deliver_after_hook(signum: int, handled: threading.Event) -> None:
+    while _IN_HOOK[0] and not handled.is_set():
+        time.sleep(0.001)
+    _deliver(signum, handled)
 
 
 def _redeliver(signum: int, handled: threading.Event) -> None:
