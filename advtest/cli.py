@@ -315,11 +315,12 @@ def _interrupt_for(signum: int) -> KeyboardInterrupt:
 def _on_signal(signum: int, frame: object) -> None:
     """SIGINT and SIGTERM: raise in the main thread, and again if that was swallowed.
 
-    Python raises a signal's exception wherever the main thread is. Where it is inside a
+    Python raises a signal's exception wherever the main thread is. Where that is inside a
     pymunk contact callback (cffi), an at-fork hook or a ``__del__``, Python reports the
-    exception as unraisable and goes on: ``_quiet_unraisable`` then delivers it again at once.
-    Should some code swallow it without a word, a thread delivers it again every
-    ``REDELIVER_AFTER_S`` until main() has caught it.
+    exception as unraisable and goes on. So ``World.step`` holds interrupts back for the step
+    (``interrupts.hold``: this handler then defers), ``_quiet_unraisable`` delivers a swallowed
+    one again once the main thread has left the hook, and should some code swallow it without
+    a word, a thread delivers it again every ``REDELIVER_AFTER_S`` until main() has caught it.
     """
     if _HANDLER_PID and os.getpid() != _HANDLER_PID[0]:
         # A forked worker, before its own handlers are set (a signal pending at the fork is
