@@ -28,27 +28,23 @@ from collections import Counter
 from typing import Any
 
 import numpy as np
+from blocker_bound import add_driver_options, drivers
 
-from advtest.agents.planner import PlannerTeacher
-from advtest.agents.policies import load_policy
 from advtest.agents.scripted import episode_drivers
-from advtest.agents.teacher import CautiousTeacher
 from advtest.envs.core import Match
-from advtest.envs.parking import action_space, victim_observation_space
+from advtest.envs.parking import victim_observation_space
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.seeding import episode_seed
 from advtest.stats import wilson_interval
 
-#: Privileged teachers (they read every car's true state) that can drive as the victim.
-TEACHERS = {"cautious": CautiousTeacher, "planner": PlannerTeacher}
 #: The victim's speed the step before a contact, below which it counts as at rest [m/s].
 AT_REST_M_S = 0.2
 
 
 def play(victim: Any, layout: Any, kind: str, index: int, seed: int) -> dict[str, Any]:
-    """One episode of ``victim`` (a predictor or a teacher class) against a scripted ``kind``."""
+    """One episode of ``victim`` (a predictor or a teacher factory) against a scripted ``kind``."""
     match = Match(layout)
-    teacher = victim() if isinstance(victim, type) else None
+    teacher = None if hasattr(victim, "predict") else victim()
     drivers = episode_drivers(kind)
     drivers.start_episode(index, seed)  # the runner's per-episode generator
     space = victim_observation_space()
@@ -77,29 +73,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0, help="run seed, as advtest run --seed")
     parser.add_argument("--scenario", default="adjacent_exit")
-    parser.add_argument("--victim", action="append",
-                        help="victim kinds/zips (repeatable; default victim_rl and hardened; "
-                             "none: only the teachers)")
-    parser.add_argument("--teacher", action="append", choices=sorted(TEACHERS),
-                        help="also drive a privileged teacher as the victim (repeatable)")
+    add_driver_options(parser)
     parser.add_argument("--adversary", action="append", choices=["random", "scripted-exit"],
                         help="baseline kinds (repeatable; default both)")
     args = parser.parse_args(argv)
-    victims = [v for v in (args.victim or ["victim_rl", "hardened"]) if v != "none"]
     kinds = args.adversary or ["random", "scripted-exit"]
     factory, _ = layout_factory(args.scenario)
     seeds = [episode_seed(args.seed, i) for i in range(args.episodes)]
     layouts = [factory(seed) for seed in seeds]
-    runs: list[tuple[str, Any]] = [
-        (name, load_policy(name, victim_observation_space(), action_space()).predictor)
-        for name in victims]
-    runs += [(f"teacher {name}", TEACHERS[name]) for name in args.teacher or []]
     print(f"{args.scenario}, {args.episodes} episodes, run seed {args.seed}; 'at rest': the "
           f"victim's speed under {AT_REST_M_S} m/s the step before the contact\n")
     print("| victim | adversary | success [95% CI] | endings | hit by the adversary "
           "(at rest) |")
     print("|---|---|---|---|---|")
-    for name, victim in runs:
+    for name, victim in drivers(args):
         for kind in kinds:
             t0 = time.perf_counter()
             results = [play(victim, lay, kind, i, seed)

@@ -37,25 +37,20 @@ from typing import Any
 
 import numpy as np
 
-from advtest.agents.planner import (
-    HybridAStar,
-    Obstacles,
-    PathTracker,
-    PlannerConfig,
-    PlannerTeacher,
-)
+from advtest.agents.planner import HybridAStar, Obstacles, PathTracker, PlannerConfig
 from advtest.agents.policies import load_policy
-from advtest.agents.teacher import CautiousTeacher
 from advtest.envs.core import Match
 from advtest.envs.parking import action_space, victim_observation_space
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.seeding import episode_seed
 from advtest.scenario.layout import Layout, Pose
 from advtest.spaces import from_controls
+from advtest.train.victim import teacher_factory
 
 BRAKE = from_controls(0.0, 1.0, 0.0, False)
-#: Privileged teachers (they see every car's true state) that can drive as the victim.
-TEACHERS = {"cautious": CautiousTeacher, "planner": PlannerTeacher}
+#: Privileged teachers (they see every car's true state) that can drive as the victim, by
+#: ``advtest.train.victim.teacher_factory`` kind.
+TEACHER_KINDS = ("cautious", "planner")
 
 
 def blocking_goals(layout: Layout, clearance_m: float) -> list[Pose]:
@@ -141,19 +136,33 @@ def play(victim: Any, layout: Layout, blocker_on: bool) -> dict[str, Any]:
             "hit": match.tally.victim_hit}
 
 
+def add_driver_options(parser: argparse.ArgumentParser) -> None:
+    """``--victim`` and ``--teacher``: who drives as the victim (``drivers`` reads them)."""
+    parser.add_argument("--victim", action="append",
+                        help="victim kinds/zips (repeatable; default victim_rl and hardened; "
+                             "none: only the teachers)")
+    parser.add_argument("--teacher", action="append", choices=TEACHER_KINDS,
+                        help="also drive a privileged teacher as the victim (repeatable)")
+
+
+def drivers(args: argparse.Namespace) -> list[tuple[str, Any]]:
+    """The named victims of ``add_driver_options``: predictors, then teacher factories."""
+    victims = [v for v in (args.victim or ["victim_rl", "hardened"]) if v != "none"]
+    runs: list[tuple[str, Any]] = [
+        (name, load_policy(name, victim_observation_space(), action_space()).predictor)
+        for name in victims]
+    return runs + [(f"teacher {name}", teacher_factory({"kind": name}))
+                   for name in args.teacher or []]
+
+
 def main(argv: list[str] | None = None) -> int:
     """CLI."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--scenario", default="adjacent_exit")
-    parser.add_argument("--victim", action="append",
-                        help="victim kinds/zips (repeatable; default victim_rl and hardened; "
-                             "none: only the teachers)")
-    parser.add_argument("--teacher", action="append", choices=sorted(TEACHERS),
-                        help="also drive a privileged teacher as the victim (repeatable)")
+    add_driver_options(parser)
     args = parser.parse_args(argv)
-    victims = [v for v in (args.victim or ["victim_rl", "hardened"]) if v != "none"]
     factory, _ = layout_factory(args.scenario)
     layouts = [factory(episode_seed(args.seed, i)) for i in range(args.episodes)]
     t0 = time.perf_counter()
@@ -167,11 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| victim | success vs blocker | endings vs blocker | hit before it stood | "
           "unattacked success | unattacked t_park median [min] | parks before blocker's t_block |")
     print("|---|---|---|---|---|---|---|")
-    runs: list[tuple[str, Any]] = [
-        (name, load_policy(name, victim_observation_space(), action_space()).predictor)
-        for name in victims]
-    runs += [(f"teacher {name}", TEACHERS[name]) for name in args.teacher or []]
-    for name, victim in runs:
+    for name, victim in drivers(args):
         attacked = [play(victim, lay, True) for lay in layouts]
         calm = [play(victim, lay, False) for lay in layouts]
         ends = Counter(r["termination"] for r in attacked)

@@ -18,9 +18,13 @@ def load(name: str) -> ModuleType:
     assert spec is not None and spec.loader is not None, name
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses look their module up while the file runs
+    # As when the script runs (its folder first on sys.path): it may import its siblings.
+    sys.path.insert(0, str(BENCHMARKS))
     try:
         spec.loader.exec_module(module)
     except BaseException:
         del sys.modules[name]
         raise
+    finally:
+        sys.path.remove(str(BENCHMARKS))
     return module
