@@ -39,7 +39,7 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk_cffi import lib as _cp
 
-from advtest.interrupts import hold, release
+from advtest.interrupts import deferred, hold, release
 from advtest.scenario.layout import Box, Layout, Pose
 from advtest.sim.sensors import RangeSensor
 from advtest.sim.vehicle import Vehicle
@@ -262,7 +262,8 @@ class World:
         for car in self._cars:
             car.vehicle.command(0.0, 1.0, 0.0, False, self.dt_s)
             car.drive(0.0, 0.0)
-        self.space.step(1e-6)  # detect overlaps present at the start
+        with deferred():  # its callbacks run too: interrupts held as in ``step``
+            self.space.step(1e-6)  # detect overlaps present at the start
         self._raise_callback_error()
         self.new_contact_events.clear()
         self._space_ptr = self.space._space
