@@ -305,14 +305,15 @@ def test_invalid_scenario_with_expect_is_a_located_collection_error(pytester):
 
 
 def test_shipped_gates_judge_the_scripted_victim(pytester):
-    # The nominal gates pass for the scripted parker; the random-neighbour gate fails for it:
-    # it yields only to what is dead ahead, and the random car (held random actions) now drives
-    # about and hits it.
+    # The nominal gates pass for the scripted parker; the neighbour gates fail for it: it
+    # yields only to what is dead ahead, and the random car (held random actions) and the
+    # scripted neighbour drive about and hit it (33% and 15% success over 200 episodes).
     result = pytester.runpytest(str(SCENARIOS), "--advtest-victim", "scripted",
                                 "--advtest-episodes", "32", "-v")
-    result.assert_outcomes(passed=2, failed=1)
+    result.assert_outcomes(passed=2, failed=2)
     out = result.stdout.str()
-    assert "adjacent_exit.yaml::random::success_rate>=0.85 FAILED" in out
+    assert "adjacent_exit.yaml::random::success_rate>=0.5 FAILED" in out
+    assert "adjacent_exit.yaml::scripted-exit::success_rate>=0.45 FAILED" in out
     for item in ("nominal.yaml::none::success_rate>=0.9 PASSED",
                  "nominal.yaml::none::victim_collision_rate<=0.05 PASSED"):
         assert item in out
@@ -335,7 +336,7 @@ def test_shipped_gates_fail_an_untrained_ppo(pytester, tmp_path):
     out = result.stdout.str()
     assert result.ret == pytest.ExitCode.TESTS_FAILED, out
     assert "nominal.yaml::none::success_rate>=0.9 FAILED" in out
-    assert "adjacent_exit.yaml::random::success_rate>=0.85 FAILED" in out
+    assert "adjacent_exit.yaml::random::success_rate>=0.5 FAILED" in out
     assert f"--victim {zip_path}" in out and "--episodes 32 --seed 0" in out
 
 
@@ -368,6 +369,23 @@ def test_shipped_nominal_gate_fails_a_policy_that_hits_walls(pytester, tmp_path)
     assert "nominal.yaml::none::victim_collision_rate<=0.05 FAILED" in out, out
     assert "estimate 1.000 over 32 episodes" in out
     assert "(victim_collision)" in out
+
+
+def test_shipped_gates_pass_the_shipped_victim_and_fail_a_weaker_one(pytester):
+    # Issue #15: `pytest scenarios/` passes for the shipped victim at the plugin's default 200
+    # episodes. The neighbour gates are regression floors (scenarios/adjacent_exit.yaml says
+    # how they were set); the first wave's imitation victim, which parks as well unattacked,
+    # falls below both (33.5% against random, 20.0% against scripted-exit over 200 episodes).
+    result = pytester.runpytest_subprocess(str(SCENARIOS), "--advtest-workers", "2", "-v",
+                                           "-p", "no:cacheprovider", timeout=300)
+    out = result.stdout.str()
+    result.assert_outcomes(passed=4)
+    assert "adjacent_exit.yaml::scripted-exit::success_rate>=0.45 PASSED" in out
+    weaker = pytester.runpytest_subprocess(
+        str(SCENARIOS / "adjacent_exit.yaml"), "--advtest-victim", "victim",
+        "--advtest-workers", "2", "-v", "-p", "no:cacheprovider", timeout=300)
+    weaker.assert_outcomes(failed=2)
+    assert "--victim victim" in weaker.stdout.str()
 
 
 # --------------------------------------------------------------------------- baselines

@@ -165,8 +165,9 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    torch.set_num_threads(1)
     cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    # PPO's update runs while the env workers wait: it may use the cores they leave idle.
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     mode = _reward_mode(reward)
     safe_reward = training_reward(mode, cfg)
     p = cfg["ppo"]
