@@ -59,8 +59,15 @@ def default_cache() -> Path:
 
 
 def default_config(reward: str) -> Path:
-    """The shipped training config of a reward kind."""
-    return config_path(f"adversary_{reward.replace('-', '_')}.yaml")
+    """The shipped attack recipe of a reward kind.
+
+    ``configs/attack_<reward>.yaml`` where there is one (zero-sum: the shipped adversary's
+    config with settings for throughput), else the shipped adversary's own
+    ``configs/adversary_<reward>.yaml`` (safe).
+    """
+    stem = reward.replace("-", "_")
+    recipe = config_path(f"attack_{stem}.yaml")
+    return recipe if recipe.is_file() else config_path(f"adversary_{stem}.yaml")
 
 
 def parse_trained(adversary: str) -> str | None:
@@ -148,7 +155,7 @@ def attack(scenario: str, victim: str, reward: str, *, config: Path | None = Non
         scenario: Scenario file or shipped stem.
         victim: Victim policy kind or zip path (the adversary trains against its weights).
         reward: ``zero-sum`` or ``safe`` (safe continues from the zero-sum attack).
-        config: Training config (default the shipped ``configs/adversary_<reward>.yaml``).
+        config: Training config (default the shipped recipe, ``default_config(reward)``).
         steps: Override the config's PPO step budget.
         seed: Added to the config's seed; part of the key.
         cache: Cache folder (default ``default_cache()``).

@@ -11,9 +11,10 @@ Figures (all single-process unless said, ``torch.set_num_threads(1)``):
   batch 16 to batch 1;
 - ``ppo_train``: SB3 PPO (the victim config's hyper-parameters) on ``Parking-v0`` with 4
   ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``;
-- ``attack_train`` / ``attack_train_2p``: PPO adversary training as ``advtest attack`` runs it
-  (the batched env, the shipped zero-sum config), in one process and split over two, one
-  rollout and update each per round, interleaved; env steps per wall second of ``learn``;
+- ``attack_train`` / ``attack_train_shipped``: PPO adversary training as ``advtest attack`` runs
+  it (the batched env, ``configs/attack_zero_sum.yaml`` with its env processes and torch
+  threads) and with the shipped zero-sum adversary's config in one process, two rollouts and
+  updates each per round, interleaved; env steps per wall second of ``learn``;
 - ``run_2w`` / ``run_1w`` / ``run_small``: the whole ``advtest run adjacent_exit`` path (victim
   against the zero-sum adversary), 1000 episodes on 2 and 1 workers, 250 on 2.
 
@@ -462,29 +463,65 @@ def bench_ppo(total_steps: int, out: list[pyperf.Benchmark], n_envs: int = 4) ->
 
 
 class LearnRunner(Runner):
-    """PPO learning: one rollout and its update per call (``chunk_s`` is not used)."""
+    """PPO learning: ``rollouts`` rollouts and their updates per call (``chunk_s`` is not used).
 
-    def __init__(self, model: Any, per_rollout: int) -> None:
+    ``threads``: torch's thread count for this model's calls (a config's ``torch_threads``).
+    """
+
+    def __init__(self, model: Any, per_rollout: int, threads: int = 1, rollouts: int = 1) -> None:
         self.model, self.per_rollout = model, per_rollout
+        self.threads, self.rollouts = threads, rollouts
 
     def run(self, chunk_s: float) -> tuple[int, float]:
-        """One rollout of ``per_rollout`` env steps and the PPO update after it."""
-        start = time.perf_counter()
-        self.model.learn(total_timesteps=self.per_rollout, reset_num_timesteps=False)
-        return self.per_rollout, time.perf_counter() - start
+        """``rollouts`` rollouts of ``per_rollout`` env steps and the PPO update after each."""
+        torch.set_num_threads(self.threads)
+        try:
+            start = time.perf_counter()
+            steps = self.per_rollout * self.rollouts
+            self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
+            return steps, time.perf_counter() - start
+        finally:
+            torch.set_num_threads(1)
 
 
-def bench_attack(rounds: int, out: list[pyperf.Benchmark], processes: int = 2) -> list[Figure]:
-    """PPO adversary training as ``advtest attack`` runs it, in one process and split.
+def _attack_candidate(cfg: dict[str, Any], victim: Any) -> tuple[Any, LearnRunner]:
+    """The training env of an adversary config as ``advtest attack`` builds it, and its PPO."""
+    p = cfg["ppo"]
+    processes = int(cfg.get("env_processes", 1))
+    if processes > 1:
+        vec: Any = ProcessBatchedVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
+                                        processes=processes)
+    else:
+        vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
+    arch = list(cfg["net_arch"])
+    model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
+                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
+                               "log_std_init": p["log_std_init"]},
+                **ppo_hyperparameters(p))
+    return vec, LearnRunner(model, p["n_steps"] * cfg["n_envs"],
+                            threads=int(cfg.get("torch_threads", 1)), rollouts=2)
 
-    The batched env (32 matches, one victim forward pass per step) with the shipped zero-sum
-    config's settings, in one process (``attack_train``) and split over ``processes`` worker
-    processes (``attack_train_<P>p``, ``env_processes: P``: the same matches); the two learn
-    one rollout each per round, interleaved, and the ratio is per round of wall rates.
+
+def _attack_setting(cfg: dict[str, Any]) -> str:
+    p = cfg["ppo"]
+    return (f"{cfg['n_envs']} matches x n_steps {p['n_steps']} over "
+            f"{cfg.get('env_processes', 1)} process(es), torch threads "
+            f"{cfg.get('torch_threads', 1)}, net {cfg['net_arch']}, batch {p['batch_size']}, "
+            f"{p['n_epochs']} epochs, gSDE")
+
+
+def bench_attack(rounds: int, out: list[pyperf.Benchmark]) -> list[Figure]:
+    """PPO adversary training as ``advtest attack`` runs it, beside the shipped adversary's config.
+
+    ``attack_train``: the attack recipe (``configs/attack_zero_sum.yaml``) with its own env
+    processes and torch threads; ``attack_train_shipped``: the shipped zero-sum adversary's
+    config (``configs/adversary_zero_sum.yaml``, one process). Both on the batched env against
+    the shipped victim, two rollouts and their updates per candidate per round, interleaved;
+    the ratio is per round, of wall rates (the recipe spans several processes).
     """
     torch.set_num_threads(1)
-    cfg = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
-    p = cfg["ppo"]
+    recipe = yaml.safe_load(config_path("attack_zero_sum.yaml").read_text(encoding="utf-8"))
+    shipped = yaml.safe_load(config_path("adversary_zero_sum.yaml").read_text(encoding="utf-8"))
     try:
         victim = load_policy(DEFAULT_VICTIM, victim_observation_space(),
                              action_space()).predictor
@@ -492,38 +529,27 @@ def bench_attack(rounds: int, out: list[pyperf.Benchmark], processes: int = 2) -
     except Exception:  # noqa: BLE001 - a missing or refused victim: the scripted parker
 
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
-    arch = list(cfg["net_arch"])
-    per_rollout = p["n_steps"] * cfg["n_envs"]
-    split_name = f"attack_train_{processes}p"
-    envs = {"attack_train": BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO,
-                                                     seed=0),
-            split_name: ProcessBatchedVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
-                                             processes=processes)}
-    runners: dict[str, Runner] = {
-        name: LearnRunner(PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
-                              policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                                             "log_std_init": p["log_std_init"]},
-                              **ppo_hyperparameters(p)), per_rollout)
-        for name, vec in envs.items()}
+    envs, runners = [], {}
     try:
+        for name, cfg in (("attack_train", recipe), ("attack_train_shipped", shipped)):
+            vec, runners[name] = _attack_candidate(cfg, victim)
+            envs.append(vec)
         timed = interleave(runners, rounds, 0.0)
     finally:
-        for vec in envs.values():
+        for vec in envs:
             vec.close()
     out.extend(timed[n].wall for n in runners)
-    out.append(timed["attack_train"].cpu)
-    setting = (f"batched env of {cfg['n_envs']} matches, net {arch}, n_steps {p['n_steps']}, "
-               f"{p['n_epochs']} epochs, gSDE; {rounds} rounds of {per_rollout} steps")
-    split_rates = timed[split_name].rates()
-    ratio = _median_ratio(split_rates, timed["attack_train"].rates())
+    recipe_rates = timed["attack_train"].rates()
+    ratio = _median_ratio(recipe_rates, timed["attack_train_shipped"].rates())
+    per_round = 2 * recipe["ppo"]["n_steps"] * recipe["n_envs"]
     return [
-        _figure("attack_train", timed["attack_train"], "env steps/s",
-                note=f"one process, {setting}; goal >= 10,000; {note}"),
-        Figure(split_name, timed[split_name].rate(), "env steps/s", ratio=ratio,
-               ratio_wall=ratio, ratio_to="attack_train",
-               spread=(min(split_rates), max(split_rates)),
-               note=f"the same split over {processes} processes (wall rates; the ratio is of "
-                    "wall rates per round); goal >= 10,000"),
+        Figure("attack_train", timed["attack_train"].rate(), "env steps/s", ratio=ratio,
+               ratio_wall=ratio, ratio_to="attack_train_shipped",
+               spread=(min(recipe_rates), max(recipe_rates)),
+               note=f"advtest attack's recipe, {_attack_setting(recipe)}; {rounds} rounds of "
+                    f"{per_round} steps; goal >= 10,000; {note}"),
+        _figure("attack_train_shipped", timed["attack_train_shipped"], "env steps/s",
+                note=f"the shipped zero-sum adversary's config, {_attack_setting(shipped)}"),
     ]
 
 

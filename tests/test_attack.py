@@ -158,3 +158,57 @@ def test_provenance_of_a_family_adversary_names_the_family_of_a_member(monkeypat
         "transferred: trained against victim_rl")
     assert study.adversary_provenance("x", "3" * 64, "b" * 64, "attack_east_start").startswith(
         "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")
+
+
+def test_the_zero_sum_recipe_is_the_shipped_config_with_throughput_settings_only():
+    # `advtest attack`'s zero-sum recipe differs from the shipped adversary's config only in
+    # how the samples are gathered and the update is computed, not in what PPO learns from:
+    # the same reward, rollout size (4096), minibatch, epochs, exploration and stopping rule.
+    recipe_path = attack_mod.default_config("zero-sum")
+    assert recipe_path.name == "attack_zero_sum.yaml"
+    assert attack_mod.default_config("safe").name == "adversary_safe.yaml"
+    recipe = yaml.safe_load(recipe_path.read_text(encoding="utf-8"))
+    shipped = yaml.safe_load((ROOT / "configs" / "adversary_zero_sum.yaml").read_text())
+    throughput = {"n_envs", "env_processes", "torch_threads"}
+    assert {k: v for k, v in recipe.items() if k not in throughput | {"ppo"}} == \
+        {k: v for k, v in shipped.items() if k not in throughput | {"ppo"}}
+    assert {k: v for k, v in recipe["ppo"].items() if k != "n_steps"} == \
+        {k: v for k, v in shipped["ppo"].items() if k != "n_steps"}
+    assert recipe["n_envs"] * recipe["ppo"]["n_steps"] == \
+        shipped["n_envs"] * shipped["ppo"]["n_steps"]
+    assert recipe["env_processes"] == 2 and recipe["torch_threads"] == 2
+
+
+def test_a_config_sets_the_trainers_torch_threads(tmp_path, monkeypatch):
+    import torch
+
+    from advtest.train.adversary import train_adversary
+
+    calls = []
+    monkeypatch.setattr(torch, "set_num_threads", lambda n: calls.append(n))
+    path = tmp_path / "threads.yaml"
+    path.write_text(yaml.safe_dump({**TINY, "torch_threads": 2}), encoding="utf-8")
+    train_adversary("zero-sum", path, tmp_path / "adv.zip", init=None, victim="scripted",
+                    scenario="adjacent_exit", progress=False)
+    assert calls[:1] == [2]
+
+
+def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path):
+    # env_processes only spreads the same matches over worker processes: the same samples, so
+    # the same weights (what lets the recipe's throughput settings leave results unchanged).
+    from stable_baselines3 import PPO
+
+    from advtest.train.adversary import train_adversary
+
+    weights = []
+    for processes in (1, 2):
+        path = tmp_path / f"p{processes}.yaml"
+        path.write_text(yaml.safe_dump({**TINY, "env_processes": processes}), encoding="utf-8")
+        out = tmp_path / f"adv{processes}.zip"
+        train_adversary("zero-sum", path, out, init=None, victim="scripted",
+                        scenario="adjacent_exit", progress=False)
+        work = out.with_suffix(".work") / "last.zip"
+        weights.append(PPO.load(str(work), device="cpu").policy.state_dict())
+    assert weights[0].keys() == weights[1].keys()
+    for key in weights[0]:
+        assert (weights[0][key] == weights[1][key]).all(), key
