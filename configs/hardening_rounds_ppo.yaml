@@ -1,9 +1,10 @@
 # PPO hardening rounds (`advtest harden --rounds K --config configs/hardening_rounds_ppo.yaml`):
-# each round trains a fresh zero-sum adversary against the current victim with the attack
-# recipe (configs/adversary_zero_sum.yaml, 300k steps), then fine-tunes the victim with PPO for
-# 300k steps against every round's fresh adversary so far, the shipped safe adversary, random,
-# scripted-exit (`also_against`) and unattacked episodes over the whole lot family (weight 4),
-# with the shipped hardened victim's PPO settings (configs/hardening_rl_stage3c.yaml), the last
+# each round trains a fresh zero-sum adversary against the current victim with the shipped
+# zero-sum adversary's config (configs/adversary_zero_sum.yaml, 300k steps; `advtest attack`'s
+# recipe when these rounds ran), then fine-tunes the victim with PPO for 300k steps against
+# every round's fresh adversary so far, the shipped safe adversary, random, scripted-exit
+# (`also_against`) and unattacked episodes over the whole lot family (weight 4), with the
+# shipped hardened victim's PPO settings (configs/hardening_rl_stage3c.yaml), the last
 # weights kept. Issue #15 asks whether PPO fine-tuning can do what imitation could not against
 # a fresh zero-sum adversary (its bar: >= 70%); the rounds' before/after figures answer it.
 # An experiment: nothing ships from it.

@@ -87,3 +87,17 @@ def test_table_shape_and_pyperf_file_for_compare_to(suite, tmp_path):
                           str(tmp_path / "one.json"), str(tmp_path / "two.json")],
                          capture_output=True, text=True, check=True).stdout
     assert "x:" in out and "slower" in out, out
+
+
+def test_attack_figure_runs_the_attack_recipe_beside_the_shipped_config(suite):
+    # One round: advtest attack's recipe (its own env processes and torch threads) and the
+    # shipped zero-sum config, each learning two rollouts; the figure names both settings.
+    import torch
+
+    out: list = []
+    recipe, shipped = suite.bench_attack(1, out)
+    assert (recipe.name, shipped.name) == ("attack_train", "attack_train_shipped")
+    assert recipe.ratio_to == "attack_train_shipped" and recipe.ratio > 0 and recipe.rate > 0
+    assert "512 matches x n_steps 8 over 2 process(es), torch threads 2" in recipe.note
+    assert "32 matches x n_steps 128 over 1 process(es), torch threads 1" in shipped.note
+    assert len(out) == 2 and torch.get_num_threads() == 1  # threads restored after each call
