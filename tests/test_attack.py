@@ -212,3 +212,15 @@ def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path
     assert weights[0].keys() == weights[1].keys()
     for key in weights[0]:
         assert (weights[0][key] == weights[1][key]).all(), key
+
+
+def test_periodic_evaluations_print_as_one_plain_line():
+    from advtest.train.adversary import format_evaluation
+
+    line = format_evaluation("zero-sum", 150016, {
+        "victim_success": 0.39375, "adversary_victim_contact_rate": 0.5625,
+        "victim_collision_rate": 0.5625, "collisions_all": 1.13125, "collisions_env": 0.5375,
+        "block_time_steps": 5.375, "timeout_rate": 0.04375}, 160)
+    assert line == ("zero-sum, 150,016 steps: victim success 39.4% over 160 episodes (CR_V 56.2%, "
+                    "victim collisions 56.2%, C_all 1.13, C_E 0.54, T_block 5.38 steps, "
+                    "timeouts 4.4%)")

@@ -101,3 +101,18 @@ def test_attack_figure_runs_the_attack_recipe_beside_the_shipped_config(suite):
     assert "512 matches x n_steps 8 over 2 process(es), torch threads 2" in recipe.note
     assert "32 matches x n_steps 128 over 1 process(es), torch threads 1" in shipped.note
     assert len(out) == 2 and torch.get_num_threads() == 1  # threads restored after each call
+
+
+def test_ppo_split_reads_a_config_and_splits_the_time(capsys):
+    # benchmarks/ppo_split.py on a tiny setting: the named config, its torch threads, and the
+    # rollout time split into waiting for the env and the rest.
+    import _benchmarks
+    import torch
+
+    ppo_split = _benchmarks.load("ppo_split")
+    ppo_split.main(["0", "config=attack_zero_sum", "n_envs=4", "n_steps=16", "batch_size=32",
+                    "n_epochs=1", "rollouts=1"])
+    out = capsys.readouterr().out
+    assert out.startswith("attack_zero_sum, processes 0, 4 matches x 16 steps, torch threads 2:")
+    assert "waiting for the env" in out and "ms per step of all matches" in out
+    torch.set_num_threads(1)

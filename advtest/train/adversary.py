@@ -71,6 +71,15 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     }
 
 
+def format_evaluation(reward: str, steps: int, result: dict[str, float], episodes: int) -> str:
+    """One plain line for a periodic evaluation (what ``advtest attack`` prints as it trains)."""
+    return (f"{reward}, {steps:,} steps: victim success {result['victim_success']:.1%} over "
+            f"{episodes} episodes (CR_V {result['adversary_victim_contact_rate']:.1%}, victim "
+            f"collisions {result['victim_collision_rate']:.1%}, C_all "
+            f"{result['collisions_all']:.2f}, C_E {result['collisions_env']:.2f}, T_block "
+            f"{result['block_time_steps']:.2f} steps, timeouts {result['timeout_rate']:.1%})")
+
+
 #: The evaluation figures a ``select`` rule may bound (``max_<figure>: value``).
 SELECTABLE = ("adversary_victim_contact_rate", "victim_collision_rate", "collisions_all",
               "collisions_env", "block_time_steps", "timeout_rate")
@@ -240,7 +249,7 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
         with curve_path.open("a", newline="") as handle:
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
-        print(f"{reward} {done}: {result}", flush=True)
+        print(format_evaluation(reward, done, result, int(ev["episodes"])), flush=True)
         if select is not None and all(result[k] <= v for k, v in bounds.items()):
             best = state.get("selected")
             if best is None or result["victim_success"] < best["victim_success"]:
