@@ -38,7 +38,7 @@ from typing import Any
 import yaml
 
 from advtest import __version__
-from advtest.paths import config_path, resolve_scenario
+from advtest.paths import config_path, configs_dir, resolve_scenario
 
 # Imported inside the functions: agents.policies (numpy), the scenario loader (pydantic),
 # advtest.spaces (gymnasium), torch, ray and the trainer, so that `advtest run --adversary
@@ -61,13 +61,14 @@ def default_cache() -> Path:
 def default_config(reward: str) -> Path:
     """The shipped attack recipe of a reward kind.
 
-    ``configs/attack_<reward>.yaml`` where there is one (zero-sum: the shipped adversary's
-    config with settings for throughput), else the shipped adversary's own
-    ``configs/adversary_<reward>.yaml`` (safe).
+    ``configs/attack_<reward>.yaml`` where advtest ships one (zero-sum: the shipped adversary's
+    config with its samples gathered for throughput), else the shipped adversary's own
+    ``configs/adversary_<reward>.yaml`` (safe). Which of the two is decided by the shipped
+    configs alone, not by a ``configs/`` folder where advtest happens to run.
     """
     stem = reward.replace("-", "_")
-    recipe = config_path(f"attack_{stem}.yaml")
-    return recipe if recipe.is_file() else config_path(f"adversary_{stem}.yaml")
+    recipe = f"attack_{stem}.yaml"
+    return config_path(recipe if (configs_dir() / recipe).is_file() else f"adversary_{stem}.yaml")
 
 
 def parse_trained(adversary: str) -> str | None:

@@ -1,6 +1,7 @@
 """Throughput benchmarks: advtest's envs against highway-env's ``parking-v0``, lockstep, PPO.
 
-Figures (all single-process unless said, ``torch.set_num_threads(1)``):
+Figures (all single-process unless said, ``torch.set_num_threads(1)`` unless a config says
+otherwise):
 
 - ``highway``: highway-env ``parking-v0``, random actions, rendering off, steps/s (reference);
 - ``parking``: ``advtest/Parking-v0``, random actions, steps/s and ratio to ``highway`` (>= 50x);
@@ -11,10 +12,10 @@ Figures (all single-process unless said, ``torch.set_num_threads(1)``):
   batch 16 to batch 1;
 - ``ppo_train``: SB3 PPO (the victim config's hyper-parameters) on ``Parking-v0`` with 4
   ``SubprocVecEnv`` workers for ~8k env steps, env steps per wall second of ``learn``;
-- ``attack_train`` / ``attack_train_shipped``: PPO adversary training as ``advtest attack`` runs
-  it (the batched env, ``configs/attack_zero_sum.yaml`` with its env processes and torch
-  threads) and with the shipped zero-sum adversary's config in one process, two rollouts and
-  updates each per round, interleaved; env steps per wall second of ``learn``;
+- ``attack_recipe`` / ``attack_train``: PPO adversary training as ``advtest attack`` runs it
+  (the batched env, ``configs/attack_zero_sum.yaml`` with its env processes and torch threads)
+  and with the shipped zero-sum adversary's config in one process, two rollouts and updates
+  each per round, interleaved; env steps per wall second of ``learn``;
 - ``run_2w`` / ``run_1w`` / ``run_small``: the whole ``advtest run adjacent_exit`` path (victim
   against the zero-sum adversary), 1000 episodes on 2 and 1 workers, 250 on 2.
 
@@ -474,6 +475,7 @@ class LearnRunner(Runner):
 
     def run(self, chunk_s: float) -> tuple[int, float]:
         """``rollouts`` rollouts of ``per_rollout`` env steps and the PPO update after each."""
+        before = torch.get_num_threads()
         torch.set_num_threads(self.threads)
         try:
             start = time.perf_counter()
@@ -481,7 +483,7 @@ class LearnRunner(Runner):
             self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
             return steps, time.perf_counter() - start
         finally:
-            torch.set_num_threads(1)
+            torch.set_num_threads(before)
 
 
 def _attack_candidate(cfg: dict[str, Any], victim: Any) -> tuple[Any, LearnRunner]:
@@ -513,11 +515,12 @@ def _attack_setting(cfg: dict[str, Any]) -> str:
 def bench_attack(rounds: int, out: list[pyperf.Benchmark]) -> list[Figure]:
     """PPO adversary training as ``advtest attack`` runs it, beside the shipped adversary's config.
 
-    ``attack_train``: the attack recipe (``configs/attack_zero_sum.yaml``) with its own env
-    processes and torch threads; ``attack_train_shipped``: the shipped zero-sum adversary's
-    config (``configs/adversary_zero_sum.yaml``, one process). Both on the batched env against
-    the shipped victim, two rollouts and their updates per candidate per round, interleaved;
-    the ratio is per round, of wall rates (the recipe spans several processes).
+    ``attack_recipe``: the attack recipe (``configs/attack_zero_sum.yaml``) with its own env
+    processes and torch threads; ``attack_train``: the shipped zero-sum adversary's config
+    (``configs/adversary_zero_sum.yaml``) in one process, the figure of that name before the
+    recipe. Both on the batched env against the shipped victim, two rollouts and their updates
+    per candidate per round, interleaved; the recipe's ratio is per round, of wall rates (it
+    spans several processes).
     """
     torch.set_num_threads(1)
     recipe = yaml.safe_load(config_path("attack_zero_sum.yaml").read_text(encoding="utf-8"))
@@ -531,7 +534,7 @@ def bench_attack(rounds: int, out: list[pyperf.Benchmark]) -> list[Figure]:
         victim, note = ScriptedParker(), "victim: scripted parker (no usable shipped victim)"
     envs, runners = [], {}
     try:
-        for name, cfg in (("attack_train", recipe), ("attack_train_shipped", shipped)):
+        for name, cfg in (("attack_recipe", recipe), ("attack_train", shipped)):
             vec, runners[name] = _attack_candidate(cfg, victim)
             envs.append(vec)
         timed = interleave(runners, rounds, 0.0)
@@ -539,16 +542,17 @@ def bench_attack(rounds: int, out: list[pyperf.Benchmark]) -> list[Figure]:
         for vec in envs:
             vec.close()
     out.extend(timed[n].wall for n in runners)
-    recipe_rates = timed["attack_train"].rates()
-    ratio = _median_ratio(recipe_rates, timed["attack_train_shipped"].rates())
+    out.append(timed["attack_train"].cpu)
+    recipe_rates = timed["attack_recipe"].rates()
+    ratio = _median_ratio(recipe_rates, timed["attack_train"].rates())
     per_round = 2 * recipe["ppo"]["n_steps"] * recipe["n_envs"]
     return [
-        Figure("attack_train", timed["attack_train"].rate(), "env steps/s", ratio=ratio,
-               ratio_wall=ratio, ratio_to="attack_train_shipped",
+        Figure("attack_recipe", timed["attack_recipe"].rate(), "env steps/s", ratio=ratio,
+               ratio_wall=ratio, ratio_to="attack_train",
                spread=(min(recipe_rates), max(recipe_rates)),
                note=f"advtest attack's recipe, {_attack_setting(recipe)}; {rounds} rounds of "
                     f"{per_round} steps; goal >= 10,000; {note}"),
-        _figure("attack_train_shipped", timed["attack_train_shipped"], "env steps/s",
+        _figure("attack_train", timed["attack_train"], "env steps/s",
                 note=f"the shipped zero-sum adversary's config, {_attack_setting(shipped)}"),
     ]
 

@@ -160,10 +160,11 @@ def test_provenance_of_a_family_adversary_names_the_family_of_a_member(monkeypat
         "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")
 
 
-def test_the_zero_sum_recipe_is_the_shipped_config_with_throughput_settings_only():
-    # `advtest attack`'s zero-sum recipe differs from the shipped adversary's config only in
-    # how the samples are gathered and the update is computed, not in what PPO learns from:
-    # the same reward, rollout size (4096), minibatch, epochs, exploration and stopping rule.
+def test_the_zero_sum_recipe_differs_from_the_shipped_config_only_in_how_samples_are_gathered():
+    # `advtest attack`'s zero-sum recipe: the same reward, rollout size (4096), minibatch,
+    # epochs, PPO settings and stopping rule as the shipped adversary's config; only the
+    # matches per step, the steps per rollout (so gSDE's redraws and GAE's horizon) and the
+    # processes and threads differ. Its sample efficiency is measured in docs/performance.md.
     recipe_path = attack_mod.default_config("zero-sum")
     assert recipe_path.name == "attack_zero_sum.yaml"
     assert attack_mod.default_config("safe").name == "adversary_safe.yaml"
@@ -176,7 +177,7 @@ def test_the_zero_sum_recipe_is_the_shipped_config_with_throughput_settings_only
         {k: v for k, v in shipped["ppo"].items() if k != "n_steps"}
     assert recipe["n_envs"] * recipe["ppo"]["n_steps"] == \
         shipped["n_envs"] * shipped["ppo"]["n_steps"]
-    assert recipe["env_processes"] == 2 and recipe["torch_threads"] == 2
+    assert recipe["env_processes"] == 2 and recipe["torch_threads"] == 1
 
 
 def test_a_config_sets_the_trainers_torch_threads(tmp_path, monkeypatch):
@@ -186,16 +187,17 @@ def test_a_config_sets_the_trainers_torch_threads(tmp_path, monkeypatch):
 
     calls = []
     monkeypatch.setattr(torch, "set_num_threads", lambda n: calls.append(n))
+    monkeypatch.setattr(torch, "get_num_threads", lambda: 7)  # the caller's count
     path = tmp_path / "threads.yaml"
     path.write_text(yaml.safe_dump({**TINY, "torch_threads": 2}), encoding="utf-8")
     train_adversary("zero-sum", path, tmp_path / "adv.zip", init=None, victim="scripted",
                     scenario="adjacent_exit", progress=False)
-    assert calls[:1] == [2]
+    assert calls[0] == 2 and calls[-1] == 7  # set for the training, the caller's restored
 
 
 def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path):
     # env_processes only spreads the same matches over worker processes: the same samples, so
-    # the same weights (what lets the recipe's throughput settings leave results unchanged).
+    # the same weights (shown here on a tiny config without gSDE, on one torch thread).
     from stable_baselines3 import PPO
 
     from advtest.train.adversary import train_adversary

@@ -90,17 +90,33 @@ def test_table_shape_and_pyperf_file_for_compare_to(suite, tmp_path):
 
 
 def test_attack_figure_runs_the_attack_recipe_beside_the_shipped_config(suite):
-    # One round: advtest attack's recipe (its own env processes and torch threads) and the
-    # shipped zero-sum config, each learning two rollouts; the figure names both settings.
-    import torch
-
+    # One round: advtest attack's recipe (its own env processes) and the shipped zero-sum
+    # config in one process, each learning two rollouts; the figures name both settings.
     out: list = []
     recipe, shipped = suite.bench_attack(1, out)
-    assert (recipe.name, shipped.name) == ("attack_train", "attack_train_shipped")
-    assert recipe.ratio_to == "attack_train_shipped" and recipe.ratio > 0 and recipe.rate > 0
-    assert "512 matches x n_steps 8 over 2 process(es), torch threads 2" in recipe.note
+    assert (recipe.name, shipped.name) == ("attack_recipe", "attack_train")
+    assert recipe.ratio_to == "attack_train" and recipe.rate > 0 and shipped.cpu_rate > 0
+    assert "512 matches x n_steps 8 over 2 process(es), torch threads 1" in recipe.note
     assert "32 matches x n_steps 128 over 1 process(es), torch threads 1" in shipped.note
-    assert len(out) == 2 and torch.get_num_threads() == 1  # threads restored after each call
+    assert [b.get_name() for b in out] == ["attack_recipe", "attack_train", "attack_train.cpu"]
+
+
+def test_learn_runner_uses_its_threads_and_restores_the_callers(suite):
+    import torch
+
+    seen = []
+
+    class Model:
+        def learn(self, total_timesteps, reset_num_timesteps):
+            seen.append((total_timesteps, torch.get_num_threads()))
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(3)
+    try:
+        steps, _ = suite.LearnRunner(Model(), 100, threads=2, rollouts=2).run(0.0)
+        assert steps == 200 and seen == [(200, 2)] and torch.get_num_threads() == 3
+    finally:
+        torch.set_num_threads(before)
 
 
 def test_ppo_split_reads_a_config_and_splits_the_time(capsys):
@@ -110,9 +126,12 @@ def test_ppo_split_reads_a_config_and_splits_the_time(capsys):
     import torch
 
     ppo_split = _benchmarks.load("ppo_split")
-    ppo_split.main(["0", "config=attack_zero_sum", "n_envs=4", "n_steps=16", "batch_size=32",
-                    "n_epochs=1", "rollouts=1"])
+    before = torch.get_num_threads()
+    try:
+        ppo_split.main(["0", "config=attack_zero_sum", "n_envs=4", "n_steps=16",
+                        "batch_size=32", "n_epochs=1", "rollouts=1", "torch_threads=2"])
+    finally:
+        torch.set_num_threads(before)
     out = capsys.readouterr().out
     assert out.startswith("attack_zero_sum, processes 0, 4 matches x 16 steps, torch threads 2:")
     assert "waiting for the env" in out and "ms per step of all matches" in out
-    torch.set_num_threads(1)

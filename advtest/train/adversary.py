@@ -168,15 +168,29 @@ def train_adversary(reward: str, config_path: Path, out: Path, *, init: Path | N
     """Train (or resume) one adversary; returns the summary for its manifest entry.
 
     ``seed_offset`` is added to the config's seed (each ``advtest harden`` round its own).
+    Torch runs on the config's ``torch_threads`` (default 1) and the caller's thread count is
+    restored afterwards.
     """
     import torch
+
+    cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+    try:
+        return _train_adversary(reward, cfg, out, init=init, victim=victim, scenario=scenario,
+                                progress=progress, seed_offset=seed_offset)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path | None,
+                     victim: str, scenario: str, progress: bool, seed_offset: int
+                     ) -> dict[str, Any]:
+    """``train_adversary`` on a loaded config, torch's threads already set."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    cfg = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
-    # PPO's update runs while the env workers wait: it may use the cores they leave idle.
-    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     mode = _reward_mode(reward)
     safe_reward = training_reward(mode, cfg)
     p = cfg["ppo"]
