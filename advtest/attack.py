@@ -294,7 +294,10 @@ def attack_campaign(scenario: str, victim: str, reward: str, *, seeds: int,
         result = evaluate_pair(frozen, adversary.predictor, str(resolve_scenario(scenario)),
                                held_out_episodes, 9_000_017)
         held_out.append(result["victim_success"])
-        log(f"attack seed {a.meta.get('seed')}: victim success {result['victim_success']:.1%} "
-            f"on {held_out_episodes} held-out episodes ({a.path})")
+        # The config it trained with holds the training seed (the recipe's plus the offset).
+        trained = yaml.safe_load((a.path.parent / "config.yaml").read_text(encoding="utf-8"))
+        training_seed = int(trained["seed"])
+        log(f"attack seed {a.meta.get('seed')} (training seed {training_seed}): victim success "
+            f"{result['victim_success']:.1%} on {held_out_episodes} held-out episodes ({a.path})")
     best = attacks[min(range(len(attacks)), key=held_out.__getitem__)]
     return Campaign(attacks, held_out, best)

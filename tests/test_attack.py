@@ -226,3 +226,19 @@ def test_periodic_evaluations_print_as_one_plain_line():
     assert line == ("zero-sum, 150,016 steps: victim success 39.4% over 160 episodes (CR_V 56.2%, "
                     "victim collisions 56.2%, C_all 1.13, C_E 0.54, T_block 5.38 steps, "
                     "timeouts 4.4%)")
+    seeded = format_evaluation("safe", 10, {k: 0.0 for k in (
+        "victim_success", "adversary_victim_contact_rate", "victim_collision_rate",
+        "collisions_all", "collisions_env", "block_time_steps", "timeout_rate")}, 2, seed=12)
+    assert seeded.startswith("safe (training seed 12), 10 steps: victim success 0.0% over 2 "
+                             "episodes")
+
+
+def test_a_campaign_names_each_attacks_seed_and_training_seed(tmp_path, tiny_config):
+    lines: list[str] = []
+    campaign = attack_mod.attack_campaign("adjacent_exit", "scripted", "zero-sum", seeds=2,
+                                          config=tiny_config, cache=tmp_path / "cache",
+                                          held_out_episodes=2, log=lines.append)
+    assert len(campaign.attacks) == 2
+    # TINY's seed is 3: attack seed k trains with seed 3 + k, as the eval lines print it.
+    assert [line.split(":")[0] for line in lines] == [
+        "attack seed 0 (training seed 3)", "attack seed 1 (training seed 4)"]

@@ -71,9 +71,15 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     }
 
 
-def format_evaluation(reward: str, steps: int, result: dict[str, float], episodes: int) -> str:
-    """One plain line for a periodic evaluation (what ``advtest attack`` prints as it trains)."""
-    return (f"{reward}, {steps:,} steps: victim success {result['victim_success']:.1%} over "
+def format_evaluation(reward: str, steps: int, result: dict[str, float], episodes: int,
+                      seed: int | None = None) -> str:
+    """One plain line for a periodic evaluation (what ``advtest attack`` prints as it trains).
+
+    ``seed``: the training seed (the config's plus the offset), named so that the lines of
+    trainings side by side (``advtest attack --seeds K --workers K``) can be told apart.
+    """
+    who = reward if seed is None else f"{reward} (training seed {seed})"
+    return (f"{who}, {steps:,} steps: victim success {result['victim_success']:.1%} over "
             f"{episodes} episodes (CR_V {result['adversary_victim_contact_rate']:.1%}, victim "
             f"collisions {result['victim_collision_rate']:.1%}, C_all "
             f"{result['collisions_all']:.2f}, C_E {result['collisions_env']:.2f}, T_block "
@@ -263,7 +269,7 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
         with curve_path.open("a", newline="") as handle:
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
-        print(format_evaluation(reward, done, result, int(ev["episodes"])), flush=True)
+        print(format_evaluation(reward, done, result, int(ev["episodes"]), seed), flush=True)
         if select is not None and all(result[k] <= v for k, v in bounds.items()):
             best = state.get("selected")
             if best is None or result["victim_success"] < best["victim_success"]:
