@@ -22,13 +22,12 @@ from typing import Any
 
 import torch
 import yaml
-from stable_baselines3 import PPO
 from suite import RolloutTimer  # benchmarks/suite.py: this folder is on sys.path (a script)
 
 from advtest.agents.policies import load_policy
 from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
 from advtest.spaces import action_space, victim_observation_space
-from advtest.train.common import ppo_hyperparameters
+from advtest.train.adversary import adversary_ppo
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -64,11 +63,7 @@ def main(argv: list[str]) -> None:
     env = (BatchedAdversarialVecEnv(n_envs, victim, "adjacent_exit", seed=0) if processes == 0
            else ProcessBatchedVecEnv(n_envs, victim, "adjacent_exit", seed=0,
                                      processes=processes))
-    arch = cfg["net_arch"]
-    model = PPO("MlpPolicy", env, seed=0, device="cpu", verbose=0,
-                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                               "log_std_init": ppo["log_std_init"]},
-                **ppo_hyperparameters(ppo))
+    model = adversary_ppo(env, cfg["net_arch"], ppo, 0)
     phases = RolloutTimer()
     waits = _EnvWait(env)
     steps = ppo["n_steps"] * n_envs * rollouts

@@ -60,14 +60,15 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 from advtest.agents.policies import PolicyError, load_policy, shipped_policy_path
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs import ADVERSARIAL_ID, PARKING_ID
-from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
+from advtest.envs.batched import batched_adversarial_env
 from advtest.envs.parking import ParkingEnv
 from advtest.envs.scenarios import layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.runner import RunSpec, execute
 from advtest.paths import DEFAULT_VICTIM, config_path
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
-from advtest.train.common import dummy_env, ppo_hyperparameters
+from advtest.train.adversary import adversary_ppo
+from advtest.train.common import dummy_env
 
 #: Ratio targets of the figures that have one.
 TARGETS = {"parking": 50.0, "adversarial": 20.0}
@@ -489,17 +490,9 @@ class LearnRunner(Runner):
 def _attack_candidate(cfg: dict[str, Any], victim: Any) -> tuple[Any, LearnRunner]:
     """The training env of an adversary config as ``advtest attack`` builds it, and its PPO."""
     p = cfg["ppo"]
-    processes = int(cfg.get("env_processes", 1))
-    if processes > 1:
-        vec: Any = ProcessBatchedVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
-                                        processes=processes)
-    else:
-        vec = BatchedAdversarialVecEnv(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0)
-    arch = list(cfg["net_arch"])
-    model = PPO("MlpPolicy", vec, seed=0, device="cpu", verbose=0,
-                policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                               "log_std_init": p["log_std_init"]},
-                **ppo_hyperparameters(p))
+    vec = batched_adversarial_env(cfg["n_envs"], victim, ADVERSARY_SCENARIO, seed=0,
+                                  processes=int(cfg.get("env_processes", 1)))
+    model = adversary_ppo(vec, list(cfg["net_arch"]), p, 0)
     return vec, LearnRunner(model, p["n_steps"] * cfg["n_envs"],
                             threads=int(cfg.get("torch_threads", 1)), rollouts=2)
 

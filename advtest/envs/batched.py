@@ -329,3 +329,19 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
             return [None] * len(self._indices(indices))
         result = self._all("call", (method_name, method_args, method_kwargs))[0]
         return [result] * len(self._indices(indices))
+
+
+def batched_adversarial_env(num_envs: int, victim: Any, scenario: ScenarioLike = "adjacent_exit",
+                            reward_mode: str = "zero_sum", seed: int = 0, *, processes: int = 1,
+                            safe_reward: SafeReward | None = None) -> VecEnv:
+    """An adversary config's batched training env (``vec_env: batched``).
+
+    ``BatchedAdversarialVecEnv``, or with ``processes`` > 1 (a config's ``env_processes``) the
+    same matches split over that many worker processes (``ProcessBatchedVecEnv``: the same
+    outputs).
+    """
+    if processes > 1:
+        return ProcessBatchedVecEnv(num_envs, victim, scenario, reward_mode, seed=seed,
+                                    processes=processes, safe_reward=safe_reward)
+    return BatchedAdversarialVecEnv(num_envs, victim, scenario, reward_mode, seed=seed,
+                                    safe_reward=safe_reward)

@@ -86,6 +86,15 @@ def format_evaluation(reward: str, steps: int, result: dict[str, float], episode
             f"{result['block_time_steps']:.2f} steps, timeouts {result['timeout_rate']:.1%})")
 
 
+def adversary_ppo(vec: Any, net_arch: list[int], ppo_section: dict[str, Any], seed: int) -> Any:
+    """A fresh SB3 PPO adversary on ``vec`` with a config's ``net_arch`` and ``ppo`` settings."""
+    from stable_baselines3 import PPO
+
+    return PPO("MlpPolicy", vec, policy_kwargs={"net_arch": dict(pi=net_arch, vf=net_arch),
+                                                "log_std_init": ppo_section["log_std_init"]},
+               seed=seed, device="cpu", verbose=0, **ppo_hyperparameters(ppo_section))
+
+
 #: The evaluation figures a ``select`` rule may bound (``max_<figure>: value``).
 SELECTABLE = ("adversary_victim_contact_rate", "victim_collision_rate", "collisions_all",
               "collisions_env", "block_time_steps", "timeout_rate")
@@ -215,18 +224,11 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
         # > 1 splits the matches over that many processes with the same episodes.
         from stable_baselines3.common.vec_env import VecMonitor
 
-        from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
+        from advtest.envs.batched import batched_adversarial_env
 
-        processes = int(cfg.get("env_processes", 1))
-        if processes > 1:
-            batched: Any = ProcessBatchedVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
-                                                seed=seed + state["steps"], processes=processes,
-                                                safe_reward=safe_reward)
-        else:
-            batched = BatchedAdversarialVecEnv(cfg["n_envs"], frozen_victim, scenario, mode,
-                                               seed=seed + state["steps"],
-                                               safe_reward=safe_reward)
-        vec = VecMonitor(batched)
+        vec = VecMonitor(batched_adversarial_env(
+            cfg["n_envs"], frozen_victim, scenario, mode, seed=seed + state["steps"],
+            processes=int(cfg.get("env_processes", 1)), safe_reward=safe_reward))
     else:
         vec = make_vec_env(make_adversarial_env, n_envs=cfg["n_envs"],
                            seed=seed + state["steps"],
@@ -235,13 +237,10 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
                            vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
     ckpt = work / "last.zip"
     arch = list(cfg["net_arch"])
-    hyper = ppo_hyperparameters(p)
     if ckpt.exists():
         model = PPO.load(str(ckpt), env=vec, device="cpu")
     else:
-        model = PPO("MlpPolicy", vec, policy_kwargs={"net_arch": dict(pi=arch, vf=arch),
-                                                     "log_std_init": p["log_std_init"]},
-                    seed=seed, device="cpu", verbose=0, **hyper)
+        model = adversary_ppo(vec, arch, p, seed)
         if init is not None:
             # Continue from the given weights (the paper's safe adversary) with this config's
             # hyper-parameters: the networks are copied; the exploration noise (log_std, whose
