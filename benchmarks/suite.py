@@ -7,6 +7,11 @@ otherwise):
 - ``parking``: ``advtest/Parking-v0``, random actions, steps/s and ratio to ``highway`` (>= 50x);
 - ``adversarial``: ``advtest/AdversarialParking-v0``, random adversary actions, a frozen SB3 PPO
   victim's inference inside every step; steps/s and ratio to ``highway`` (>= 20x);
+- ``physics_replay``: the pymunk world alone (``advtest.sim.world.World``: construction and
+  ``step``, no policy, sensor, observation or record) replaying the inputs that the shipped
+  victim and zero-sum adversary gave it in ``adjacent_exit``; steps/s and ratio to ``highway``.
+  Twice this is the most ``run_2w`` could reach on 2 cores if everything but the physics were
+  free, which bounds that figure's goal;
 - ``lockstep_b16`` / ``lockstep_b1``: ``advtest.harness.lockstep.play_lockstep`` with a PPO
   victim and a PPO adversary, batch 16 and batch 1, simulated steps per wall second; the ratio of
   batch 16 to batch 1;
@@ -66,6 +71,7 @@ from advtest.envs.scenarios import layout_factory
 from advtest.harness.lockstep import play_lockstep
 from advtest.harness.runner import RunSpec, execute
 from advtest.paths import DEFAULT_VICTIM, config_path
+from advtest.sim.world import World
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
 from advtest.train.adversary import adversary_ppo
 from advtest.train.common import dummy_env
@@ -234,6 +240,54 @@ class VecEnvRunner(Runner):
                 return steps, clock() - start
 
 
+def record_world_inputs(layouts: Sequence[Any], victim: Any, adversary: Any,
+                        batch: int = 16) -> list[tuple[Any, list[tuple[Any, list[Any]]]]]:
+    """``(layout, [(victim_action, adversary_actions) per World.step])`` of each episode.
+
+    ``play_lockstep`` plays the layouts while ``World.step`` is wrapped to note what each world
+    was given (physical controls, after the policies, clipping and ``to_controls``); the world
+    is deterministic, so replaying a list on a fresh ``World(layout)`` repeats its episode.
+    """
+    # Keyed by id, with the world kept alive so that no later world can reuse its id.
+    inputs: dict[int, tuple[World, list[tuple[Any, list[Any]]]]] = {}
+    step = World.step
+
+    def noting(world: World, victim_action: Any, adversary_actions: Any = ()) -> Any:
+        inputs.setdefault(id(world), (world, []))[1].append(
+            (victim_action, list(adversary_actions)))
+        return step(world, victim_action, adversary_actions)
+
+    World.step = noting  # type: ignore[method-assign]
+    try:
+        jobs = ((k, layout) for k, layout in enumerate(layouts))
+        for _ in play_lockstep(jobs, victim, adversary, batch=batch):
+            pass
+    finally:
+        World.step = step  # type: ignore[method-assign]
+    return [(world.layout, steps) for world, steps in inputs.values()]
+
+
+class PhysicsReplayRunner(Runner):
+    """Replays recorded episodes on fresh worlds (``record_world_inputs``); steps = ``step``s."""
+
+    def __init__(self, episodes: Sequence[tuple[Any, list[tuple[Any, list[Any]]]]]) -> None:
+        self.episodes = list(episodes)
+        self._next = 0
+
+    def run(self, chunk_s: float) -> tuple[int, float]:
+        """Replay whole episodes for about ``chunk_s`` seconds."""
+        clock = time.perf_counter
+        start, steps = clock(), 0
+        while clock() - start < chunk_s:
+            layout, inputs = self.episodes[self._next % len(self.episodes)]
+            self._next += 1
+            world = World(layout)
+            for victim_action, adversary_actions in inputs:
+                world.step(victim_action, adversary_actions)
+            steps += len(inputs)
+        return steps, clock() - start
+
+
 class _Deadline(Exception):
     """Raised inside the policy call to end a timed chunk of ``play_lockstep``."""
 
@@ -355,10 +409,15 @@ def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list
     """Figures (a), (b), (c): the three envs interleaved in one loop (benchmarks into ``out``)."""
     victim, victim_label = policy_or_stand_in([DEFAULT_VICTIM], victim_observation_space(),
                                               action_space())
+    adversary, adversary_label = policy_or_stand_in(
+        ["zero-sum", "safe"], adversary_observation_space(), action_space(), seed=1)
+    factory, _ = layout_factory(ADVERSARY_SCENARIO)
+    recorded = record_world_inputs([factory(seed) for seed in range(64)], victim, adversary)
     runners: dict[str, Runner] = {
         "parking": EnvRunner(gym.make(PARKING_ID, scenario=VICTIM_SCENARIO)),
         "adversarial": EnvRunner(gym.make(ADVERSARIAL_ID, scenario=ADVERSARY_SCENARIO,
                                           victim=victim)),
+        "physics_replay": PhysicsReplayRunner(recorded),
     }
     highway, highway_note = _highway_env()
     if highway is not None:
@@ -377,8 +436,18 @@ def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list
         if highway is not None:
             extra.update(ratio_to=rates["highway"], ratio_name="highway")
         figures.append(_figure(name, rates[name], **extra))
-    for runner in runners.values():
-        runner.env.close()  # type: ignore[attr-defined]
+    replay = rates["physics_replay"]
+    note = (f"World alone replaying {len(recorded)} {ADVERSARY_SCENARIO} episodes of "
+            f"{victim_label} vs {adversary_label}")
+    extra = {}
+    if highway is not None:
+        extra = {"ratio_to": rates["highway"], "ratio_name": "highway"}
+        ceiling = 2 * _median_ratio(replay.rates("cpu"), rates["highway"].rates("cpu"))
+        note += f"; 2 processes at most {ceiling:.0f}x highway (the ceiling of run_2w)"
+    figures.append(_figure("physics_replay", replay, "sim steps/s", note=note, **extra))
+    for name, runner in runners.items():
+        if name != "physics_replay":
+            runner.env.close()  # type: ignore[attr-defined]
     return figures
 
 

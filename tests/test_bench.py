@@ -135,3 +135,35 @@ def test_ppo_split_reads_a_config_and_splits_the_time(capsys):
     out = capsys.readouterr().out
     assert out.startswith("attack_zero_sum, processes 0, 4 matches x 16 steps, torch threads 2:")
     assert "waiting for the env" in out and "ms per step of all matches" in out
+
+
+def test_physics_replay_repeats_the_recorded_episodes(suite):
+    # The world's inputs noted during play_lockstep, replayed on fresh worlds, give the same
+    # episodes: same number of steps and the same final poses as the matches that were played.
+    from advtest.agents.policies import load_policy
+    from advtest.envs.scenarios import layout_factory
+    from advtest.harness.lockstep import play_lockstep
+    from advtest.sim.world import World
+    from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
+
+    victim = load_policy("victim_rl", victim_observation_space(), action_space()).predictor
+    adversary = load_policy("zero-sum", adversary_observation_space(), action_space()).predictor
+    factory, _ = layout_factory("adjacent_exit")
+    layouts = [factory(seed) for seed in range(3)]
+    recorded = suite.record_world_inputs(layouts, victim, adversary, batch=2)
+    played = {f.key: f.match for f in play_lockstep(enumerate(layouts), victim, adversary,
+                                                    batch=2)}
+    assert World.step.__name__ == "step"  # the wrapper is gone
+    assert [layout for layout, _ in recorded] == layouts  # one entry per episode, in order
+    for k, (layout, inputs) in enumerate(recorded):
+        world = World(layout)
+        for victim_action, adversary_actions in inputs:
+            world.step(victim_action, adversary_actions)
+        match = played[k]
+        assert len(inputs) == match.steps
+        assert world.victim.centre_xy() == match.world.victim.centre_xy()
+        assert [a.centre_xy() for a in world.adversaries] == \
+            [a.centre_xy() for a in match.world.adversaries]
+    runner = suite.PhysicsReplayRunner(recorded)
+    steps, elapsed = runner.run(0.05)
+    assert steps >= sum(len(inputs) for _, inputs in recorded[:1]) and elapsed >= 0.05

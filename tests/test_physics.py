@@ -142,7 +142,7 @@ def test_measured_deceleration_of_the_rigid_body_never_exceeds_max_brake(speed, 
     world.victim.state.speed_m_s = speed
     world.victim.state.reverse = speed < 0
     world._cars[0].body.velocity = (speed, 0.0)
-    world._cars[0].control.velocity = (speed, 0.0)
+    world._cars[0].set_control(speed, 0.0, 0.0)
     limit = world.victim.params.max_brake_m_s2
     for _ in range(20):
         before = world.victim.state.speed_m_s
@@ -249,7 +249,7 @@ def test_the_zero_action_coasts_so_an_untrained_policy_explores():
     world = World(empty_lot(Pose(0.0, 0.0, 0.0)))
     world.victim.state.speed_m_s = 1.0
     world._cars[0].body.velocity = (1.0, 0.0)
-    world._cars[0].control.velocity = (1.0, 0.0)
+    world._cars[0].set_control(1.0, 0.0, 0.0)
     world.step(to_controls([0.0, 0.0, 0.0, 0.0]), ())
     # Rolling resistance only: 0.3 m/s^2.
     assert world.victim.state.speed_m_s == pytest.approx(1.0 - 0.3 * world.dt_s)

@@ -92,7 +92,8 @@ def _box_vertices(length_m: float, width_m: float) -> list[tuple[float, float]]:
 class _Car:
     """A vehicle's rigid body, its control body and the joints between them."""
 
-    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c")
+    __slots__ = ("vehicle", "body", "shape", "control", "index", "category", "radius", "_b", "_c",
+                 "_cvx", "_cvy", "_cw")
 
     def __init__(self, space: pymunk.Space, vehicle: Vehicle, category: Category,
                  index: int | None) -> None:
@@ -124,6 +125,16 @@ class _Car:
         # properties call, without building a Vec2d or going through the attribute hooks): the
         # same numbers, several times cheaper per access.
         self._b, self._c = self.body._body, self.control._body
+        # The control body's velocity as last set. A kinematic body's velocity changes only
+        # when it is set (chipmunk integrates no force into it, and contact and joint impulses
+        # scale by its inverse mass, 0), so this is what chipmunk would return, read for free.
+        self._cvx = self._cvy = self._cw = 0.0
+
+    def set_control(self, vx: float, vy: float, omega: float) -> None:
+        """Set the control body's velocity (and its cached copy): the only way to change it."""
+        self._cvx, self._cvy, self._cw = vx, vy, omega
+        _cp.cpBodySetVelocity(self._c, (vx, vy))
+        _cp.cpBodySetAngularVelocity(self._c, omega)
 
     def drive(self, fraction: float, span_s: float) -> None:
         """Command the bicycle's motion at ``fraction`` of the period for the next ``span_s``.
@@ -139,23 +150,21 @@ class _Car:
         heading = _cp.cpBodyGetAngle(self._b) + 0.5 * omega * span_s
         c, s = math.cos(heading), math.sin(heading)
         d = v._d
-        velocity = (speed * c - omega * d * s, speed * s + omega * d * c)
+        vx, vy = speed * c - omega * d * s, speed * s + omega * d * c
         # pymunk moves a body with the velocity of the previous step's solve before it solves
         # the joints again. An undisturbed car (moving exactly as last commanded: no contact
         # acted on it) takes the new command at once, so that free driving is the bicycle
         # model's path; a disturbed one is pulled towards it by the force-bounded joints.
         if self.undisturbed():
-            _cp.cpBodySetVelocity(self._b, velocity)
+            _cp.cpBodySetVelocity(self._b, (vx, vy))
             _cp.cpBodySetAngularVelocity(self._b, omega)
-        _cp.cpBodySetVelocity(self._c, velocity)
-        _cp.cpBodySetAngularVelocity(self._c, omega)
+        self.set_control(vx, vy, omega)
 
     def undisturbed(self) -> bool:
         """Whether the body moves exactly as last commanded (no contact acted on it)."""
-        bv, cv = _cp.cpBodyGetVelocity(self._b), _cp.cpBodyGetVelocity(self._c)
-        return (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
-                and abs(_cp.cpBodyGetAngularVelocity(self._b)
-                        - _cp.cpBodyGetAngularVelocity(self._c)) < 1e-6)
+        bv = _cp.cpBodyGetVelocity(self._b)
+        return (abs(bv.x - self._cvx) < 1e-6 and abs(bv.y - self._cvy) < 1e-6
+                and abs(_cp.cpBodyGetAngularVelocity(self._b) - self._cw) < 1e-6)
 
     def sync(self, dt_s: float) -> None:
         """Copy the body's actual motion back into the vehicle state (after a control period)."""
@@ -441,28 +450,37 @@ class World:
             get_angle, get_v, get_w = (_cp.cpBodyGetAngle, _cp.cpBodyGetVelocity,
                                        _cp.cpBodyGetAngularVelocity)
             set_v, set_w = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
+            # Per car: its bodies, its constants of the period, and its control body's velocity
+            # as last set (``_Car.set_control``'s cache, kept here and written back after).
             plan = []
             for car in cars:
                 v = car.vehicle
-                plan.append((car._b, car._c, v.v_start_m_s, v.v_end_m_s - v.v_start_m_s,
-                             math.tan(v.state.steer_rad), v.params.wheelbase_m, v._d))
+                plan.append([car._b, car._c, v.v_start_m_s, v.v_end_m_s - v.v_start_m_s,
+                             math.tan(v.state.steer_rad), v.params.wheelbase_m, v._d,
+                             car._cvx, car._cvy, car._cw])
             cos, sin = math.cos, math.sin
             for k in range(n):
                 fraction = (k + 0.5) / n
-                for b, c, v0, dv, tan_steer, wheelbase, d in plan:
+                for row in plan:
+                    b, c, v0, dv, tan_steer, wheelbase, d, cvx, cvy, cw = row
                     speed = v0 + dv * fraction
                     omega = speed * tan_steer / wheelbase
                     heading = get_angle(b) + 0.5 * omega * h
                     ch, sh = cos(heading), sin(heading)
-                    velocity = (speed * ch - omega * d * sh, speed * sh + omega * d * ch)
-                    bv, cv = get_v(b), get_v(c)
-                    if (abs(bv.x - cv.x) < 1e-6 and abs(bv.y - cv.y) < 1e-6
-                            and abs(get_w(b) - get_w(c)) < 1e-6):
+                    od = omega * d
+                    velocity = (speed * ch - od * sh, speed * sh + od * ch)
+                    bv = get_v(b)
+                    if (abs(bv.x - cvx) < 1e-6 and abs(bv.y - cvy) < 1e-6
+                            and abs(get_w(b) - cw) < 1e-6):
                         set_v(b, velocity)
                         set_w(b, omega)
                     set_v(c, velocity)
                     set_w(c, omega)
+                    row[7], row[8] = velocity
+                    row[9] = omega
                 step(space, h)
+            for car, row in zip(cars, plan, strict=True):
+                car._cvx, car._cvy, car._cw = row[7], row[8], row[9]
         self.physics_steps += n
         self._awaiting_impulse.clear()
         for car in cars:
