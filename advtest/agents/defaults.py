@@ -41,7 +41,9 @@ def resolve_victim(victim: Any) -> Any:
 def make_adversarial_env(scenario: ScenarioLike = "adjacent_exit", victim: Any = None,
                          reward_mode: RewardMode = "zero_sum",
                          co_policy: Any = None,
-                         safe_reward: Any = None) -> AdversarialParkingEnv:
+                         safe_reward: Any = None,
+                         render_mode: str | None = None) -> AdversarialParkingEnv:
     """``AdversarialParkingEnv`` with its victim resolved (the registered entry point)."""
     return AdversarialParkingEnv(scenario, resolve_victim(victim), reward_mode=reward_mode,
-                                 co_policy=co_policy, safe_reward=safe_reward)
+                                 co_policy=co_policy, safe_reward=safe_reward,
+                                 render_mode=render_mode)

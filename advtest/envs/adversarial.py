@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from advtest.envs.core import Match, SafeReward, adversary_reward
+from advtest.envs.render import RENDER_FPS, RENDER_MODES, checked_render_mode
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import (
     ACTION_HIGH,
@@ -54,9 +55,10 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         reward_mode: ``zero_sum`` or ``safe``.
         co_policy: Policy (``predict``) for adversaries 1..n; settable with ``set_co_policy``.
         safe_reward: The ``safe`` mode's weights (default the paper's; see ``SafeReward``).
+        render_mode: None or ``rgb_array`` (``advtest.envs.render``).
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
     def __init__(
         self,
@@ -65,7 +67,9 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         reward_mode: RewardMode = "zero_sum",
         co_policy: Any = None,
         safe_reward: SafeReward | None = None,
+        render_mode: str | None = None,
     ) -> None:
+        self.render_mode = checked_render_mode(render_mode)
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         if victim is None:

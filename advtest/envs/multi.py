@@ -19,6 +19,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from advtest.envs.core import Match, SafeReward, adversary_reward
+from advtest.envs.render import RENDER_FPS, RENDER_MODES, checked_render_mode
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
 
@@ -30,12 +31,16 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
         scenario: Scenario with a fixed number of adversaries (default ``adjacent_exit``).
         reward_mode: ``zero_sum`` or ``safe`` for the adversaries.
         safe_reward: The ``safe`` mode's weights (default the paper's; see ``SafeReward``).
+        render_mode: None or ``rgb_array`` (``advtest.envs.render``).
     """
 
-    metadata = {"render_modes": [], "name": "advtest_parking_v1"}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS,
+                "name": "advtest_parking_v1"}
 
     def __init__(self, scenario: ScenarioLike = "adjacent_exit",
-                 reward_mode: str = "zero_sum", safe_reward: SafeReward | None = None) -> None:
+                 reward_mode: str = "zero_sum", safe_reward: SafeReward | None = None,
+                 render_mode: str | None = None) -> None:
+        self.render_mode = checked_render_mode(render_mode)
         if reward_mode not in ("zero_sum", "safe"):
             raise ValueError(f"reward_mode must be 'zero_sum' or 'safe', got {reward_mode!r}")
         self.set_scenario(scenario)

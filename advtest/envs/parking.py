@@ -12,6 +12,7 @@ import gymnasium as gym
 import numpy as np
 
 from advtest.envs.core import Match, checked_weights
+from advtest.envs.render import RENDER_FPS, RENDER_MODES, checked_render_mode
 from advtest.envs.scenarios import ScenarioEnvMixin, ScenarioLike
 from advtest.spaces import (
     ACTION_HIGH,
@@ -59,10 +60,11 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
             alignment bonus does not make a collision relatively cheaper than a success).
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
     def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0,
-                 collision_penalty: float = 0.0) -> None:
+                 collision_penalty: float = 0.0, render_mode: str | None = None) -> None:
+        self.render_mode = checked_render_mode(render_mode)
         shaping = checked_shaping({"alignment_bonus": alignment_bonus,
                                    "collision_penalty": collision_penalty}, where="")
         self.alignment_bonus = shaping["alignment_bonus"]

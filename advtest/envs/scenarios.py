@@ -52,6 +52,20 @@ class ScenarioEnvMixin:
         """Switch the scenario for the following episodes (used by curricula)."""
         self._factory, self.scenario_name = layout_factory(scenario)
 
+    #: ``None`` or ``rgb_array`` (``advtest.envs.render``), given to the env's constructor.
+    render_mode: str | None = None
+
+    def render(self) -> np.ndarray | None:
+        """The match from above as an ``(H, W, 3)`` uint8 frame (``rgb_array``), else None."""
+        if self.render_mode is None:
+            return None
+        match = getattr(self, "match", None)
+        if match is None:
+            raise RuntimeError("call reset() before render()")
+        from advtest.envs.render import draw_match
+
+        return draw_match(match)
+
     def _draw_layout(self, options: dict[str, Any] | None) -> Layout:
         """Apply ``options["scenario"]`` if given, then draw one layout with the env's RNG."""
         if options and "scenario" in options:
