@@ -73,6 +73,22 @@ def to_controls(action: Sequence[float] | np.ndarray | None) -> tuple[float, flo
             min(max(a2, -1.0), 1.0), 1.0 if a3 > 0.0 else 0.0)
 
 
+def to_controls_batch(actions: np.ndarray) -> list[tuple[float, float, float, float]]:
+    """``[to_controls(row) for row in actions]`` for a float ``(N, >= 4)`` array, the same floats.
+
+    Each comparison is the one ``to_controls`` makes, as a ``np.where`` over the batch: Python's
+    ``max(x, lo)`` is ``x`` unless ``lo > x`` (so ``-0.0`` and NaN pass through as there), and
+    ``min(x, hi)`` is ``x`` unless ``hi < x``.
+    """
+    a = np.asarray(actions)[:, :4]
+    clipped = np.where(a < -1.0, -1.0, a)
+    clipped = np.where(clipped > 1.0, 1.0, clipped)
+    pedals = np.where(clipped[:, :2] < 0.0, 0.0, clipped[:, :2])
+    reverse = np.where(a[:, 3] > 0.0, 1.0, 0.0)
+    return list(zip(pedals[:, 0].tolist(), pedals[:, 1].tolist(), clipped[:, 2].tolist(),
+                    reverse.tolist(), strict=True))
+
+
 def from_controls(throttle: float, brake: float, steer: float, reverse: bool | float) -> np.ndarray:
     """The normalised action for physical controls (inverse of ``to_controls``)."""
     return np.array(

@@ -305,3 +305,18 @@ def test_what_a_contact_callback_raises_reaches_the_caller_after_the_step(monkey
     steps = world.physics_steps
     world.step(FULL_THROTTLE, ())  # held once: the next step raises only what it raises itself
     assert world.physics_steps > steps
+
+
+@given(st.lists(st.lists(st.one_of(st.floats(width=32), st.sampled_from([-0.0, 0.0, -1.0, 1.0])),
+                         min_size=4, max_size=4), min_size=1, max_size=20))
+def test_to_controls_batch_gives_each_rows_floats_bit_for_bit(rows):
+    # The batched env and the lockstep runner convert a whole batch at once: the same floats as
+    # to_controls row by row, signed zeros, NaN and infinities included.
+    from advtest.spaces import to_controls, to_controls_batch
+
+    actions = np.array(rows, dtype=np.float32)
+    got = to_controls_batch(actions)
+    assert len(got) == len(rows)
+    for row, controls in zip(actions, got, strict=True):
+        want = to_controls(row)
+        assert np.array(controls).tobytes() == np.array(want).tobytes(), (row, want, controls)

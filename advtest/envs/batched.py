@@ -26,6 +26,8 @@ from advtest.spaces import (
     ACTION_LOW,
     action_space,
     adversary_observation_space,
+    to_controls,
+    to_controls_batch,
     victim_observation_space,
 )
 
@@ -125,8 +127,9 @@ class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
         rewards = np.empty(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = []
-        outcomes = [match.step(v_act[i], [actions[i], *others.get(i, [])],
-                               defer_victim_frame=True)
+        v_ctrl, a_ctrl = to_controls_batch(v_act), to_controls_batch(actions)
+        outcomes = [match.step(v_ctrl[i], [a_ctrl[i], *map(to_controls, others.get(i, ()))],
+                               defer_victim_frame=True, physical=True)
                     for i, match in enumerate(self.matches)]
         push_victim_frames(self.matches)
         for i, (match, outcome) in enumerate(zip(self.matches, outcomes, strict=True)):

@@ -385,19 +385,25 @@ class Match:
         adversary_actions: Sequence[Sequence[float] | np.ndarray | None] = (),
         *,
         defer_victim_frame: bool = False,
+        physical: bool = False,
     ) -> StepOutcome:
         """Advance one control step and update observations, reward and tallies.
 
         ``defer_victim_frame``: leave the victim's new frame to ``push_victim_frame`` (a
         batched caller computes the range readings of many matches at once,
         ``advtest.sim.world.victim_ranges_batch``); it must be called before the next step.
+        ``physical``: the actions are physical controls already (``to_controls`` of the
+        normalised actions, e.g. ``advtest.spaces.to_controls_batch`` over a batch).
         """
         if self.done:
             raise RuntimeError("step() called on a finished match; build a new one")
         gears_before = self.world.victim.state.reverse_changes
         penetration_before = self.world.max_penetration_m
-        contacts = self.world.step(
-            to_controls(victim_action), [to_controls(a) for a in adversary_actions])
+        if physical:
+            contacts = self.world.step(victim_action, adversary_actions)
+        else:
+            contacts = self.world.step(
+                to_controls(victim_action), [to_controls(a) for a in adversary_actions])
         self.steps += 1
         self._note_contacts()
         self._check_invariants(penetration_before)

@@ -18,6 +18,7 @@ from advtest.spaces import (
     ACTION_HIGH,
     ACTION_LOW,
     adversary_observation_space,
+    to_controls_batch,
     victim_observation_space,
 )
 
@@ -88,21 +89,29 @@ def play_lockstep(
                                              active[0][1].layout.episode.dt_s)
             else:
                 rows = _actions(adversary, a_obs)
-            for (i, _), row in zip(rows_of, rows, strict=True):
-                adv_actions_of.setdefault(i, []).append(row)
+            for k, ((i, _), row) in enumerate(zip(rows_of, rows, strict=True)):
+                adv_actions_of.setdefault(i, []).append((k, row))
         still: list[tuple[Any, Match]] = []
-        stepped: list[Match] = []
+        healthy: list[int] = []
         for i, (_, match) in enumerate(active):
-            action = v_act[i]
-            adv_actions = adv_actions_of.get(i, [])
-            fault = _fault(action, "victim")
-            for j, row in enumerate(adv_actions):
+            fault = _fault(v_act[i], "victim")
+            for j, (_, row) in enumerate(adv_actions_of.get(i, [])):
                 fault = fault or _fault(row, "adversary" if j == 0 else f"adversary {j}")
             if fault:
                 match.fault(fault)
             else:
-                match.step(action, adv_actions, defer_victim_frame=True)
-                stepped.append(match)
+                healthy.append(i)
+        # Physical controls of every row at once, after _fault clipped them in place (the
+        # adversaries' rows stacked in their order k, which is also the dict's order).
+        v_ctrl = to_controls_batch(v_act) if healthy else []
+        a_ctrl = to_controls_batch(np.stack([row for rs in adv_actions_of.values()
+                                             for _, row in rs])) if adv_actions_of else []
+        stepped: list[Match] = []
+        for i in healthy:
+            match = active[i][1]
+            match.step(v_ctrl[i], [a_ctrl[k] for k, _ in adv_actions_of.get(i, [])],
+                       defer_victim_frame=True, physical=True)
+            stepped.append(match)
         push_victim_frames(stepped)
         for key, match in active:
             if match.done:
