@@ -107,9 +107,9 @@ class _Car:
         self.body.position = (x, y)
         self.body.angle = vehicle.state.heading_rad
         self.shape = pymunk.Poly(self.body, _box_vertices(p.length_m, p.width_m))
-        self.shape.collision_type = int(category)
-        self.shape.friction = CONTACT_FRICTION
-        self.shape.elasticity = 0.0
+        _cp.cpShapeSetCollisionType(self.shape._shape, int(category))  # the setters' calls
+        _cp.cpShapeSetFriction(self.shape._shape, CONTACT_FRICTION)
+        _cp.cpShapeSetElasticity(self.shape._shape, 0.0)
         self.shape.car = self  # type: ignore[attr-defined]
         self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.control.position = (x, y)
@@ -236,6 +236,9 @@ class World:
         for wall in layout.lot.walls:
             self._add_static_box(static, wall, Category.WALL)
 
+        begin, pre_solve, post_solve = (self._guarded(self._on_begin),
+                                        self._guarded(self._on_pre_solve),
+                                        self._guarded(self._on_post_solve))
         for a, b in (
             (Category.VICTIM, Category.ADVERSARY),
             (Category.VICTIM, Category.ENVIRONMENT),
@@ -244,9 +247,8 @@ class World:
             (Category.ADVERSARY, Category.WALL),
             (Category.ADVERSARY, Category.ADVERSARY),
         ):
-            self.space.on_collision(int(a), int(b), begin=self._guarded(self._on_begin),
-                                    pre_solve=self._guarded(self._on_pre_solve),
-                                    post_solve=self._guarded(self._on_post_solve))
+            self.space.on_collision(int(a), int(b), begin=begin, pre_solve=pre_solve,
+                                    post_solve=post_solve)
 
         n_static = len(self._static_boxes)
         n_boxes = n_static + len(self.adversaries)
@@ -285,9 +287,10 @@ class World:
             for dx, dy in _box_vertices(box.length_m, box.width_m)
         ]
         shape = pymunk.Poly(body, vertices)
-        shape.collision_type = int(category)
-        shape.friction = CONTACT_FRICTION
-        shape.elasticity = 0.0
+        # What the collision_type, friction and elasticity setters call, without their hooks.
+        _cp.cpShapeSetCollisionType(shape._shape, int(category))
+        _cp.cpShapeSetFriction(shape._shape, CONTACT_FRICTION)
+        _cp.cpShapeSetElasticity(shape._shape, 0.0)
         self.space.add(shape)
         self._static_boxes.append(box)
 
