@@ -242,3 +242,25 @@ def test_a_campaign_names_each_attacks_seed_and_training_seed(tmp_path, tiny_con
     # TINY's seed is 3: attack seed k trains with seed 3 + k, as the eval lines print it.
     assert [line.split(":")[0] for line in lines] == [
         "attack seed 0 (training seed 3)", "attack seed 1 (training seed 4)"]
+
+
+def test_advtest_run_names_a_trained_condition_by_its_spelling(tmp_path, tiny_config,
+                                                                monkeypatch, capsys):
+    # `advtest run --adversary trained:zero-sum`: the condition is called that in the summary,
+    # results.json and the reports; the episodes' records keep the cached adversary's path.
+    monkeypatch.setenv("ADVTEST_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("ADVTEST_ATTACK_CONFIG", str(tiny_config))
+    out = tmp_path / "run"
+    code = main(["run", "adjacent_exit", "--victim", "scripted", "--adversary",
+                 "trained:zero-sum", "--episodes", "4", "--workers", "1", "--out", str(out),
+                 "--no-progress"])
+    assert code == 0
+    results = json.loads((out / "results.json").read_text())
+    assert list(results["conditions"]) == ["trained:zero-sum"]
+    assert "trained:zero-sum: success" in capsys.readouterr().out
+    [zip_path] = list((tmp_path / "cache").rglob("adversary.zip"))
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert {r["adversary"] for r in records} == {str(zip_path)}
+    report = (out / "report.md").read_text()
+    assert "trained:zero-sum" in report and "trained against this victim in this scenario" \
+        in report

@@ -53,8 +53,13 @@ STUDY_NOTES = Path("docs/study_notes.md")
 
 def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, seed: int,
                 workers: int, backend: str, out: Path, resume: bool, address: str | None,
-                episode: int | None = None, progress: bool = True) -> dict[str, Any]:
-    """``advtest run``: play, write episodes.jsonl, results.json, report.md and report.html."""
+                episode: int | None = None, progress: bool = True,
+                label: str | None = None) -> dict[str, Any]:
+    """``advtest run``: play, write episodes.jsonl, results.json, report.md and report.html.
+
+    ``label`` names the condition in the results and reports (default the adversary as given;
+    ``advtest run --adversary trained:zero-sum`` passes that spelling, not the cache path).
+    """
     # Keep what the user typed (a path, or a shipped stem): replay commands stay portable.
     resolve_scenario(scenario)
     scenario_path = scenario
@@ -64,7 +69,7 @@ def run_command(scenario: str, *, victim: str, adversary: str, episodes: int, se
     spec = RunSpec(scenario_path, victim, adversary, episodes, seed)
     outcome = execute(spec, out, workers=workers, backend=backend, resume=resume,
                       address=address, progress=progress)
-    condition = adversary if adversary not in ("none",) else "no adversary"
+    condition = label or (adversary if adversary not in ("none",) else "no adversary")
     results = write_results(out, {condition: condition_entry(outcome)},
                             provenance(command_line(), {"backend": backend, "workers": workers}))
     write_reports(out, results, {condition: outcome.records})
@@ -219,9 +224,10 @@ def print_summary(results: dict, out: Path) -> None:
 
 def run_from_args(args: argparse.Namespace) -> int:
     """``advtest run SCENARIO ...``: ``trained:<reward>`` resolved, ``--out`` locked."""
-    adversary = args.adversary
+    adversary, label = args.adversary, None
     reward = parse_trained(adversary)
     if reward is not None:
+        label = adversary  # the condition keeps the spelling; its records keep the path
         # An adversary trained against this victim in this scenario (cached).
         adversary = str(attack(args.scenario, args.victim, reward,
                                progress=not args.no_progress).path)
@@ -230,7 +236,7 @@ def run_from_args(args: argparse.Namespace) -> int:
             args.scenario, victim=args.victim, adversary=adversary, episodes=args.episodes,
             seed=args.seed, workers=args.workers or default_workers(), backend=args.backend,
             out=args.out, resume=args.resume, address=args.address, episode=args.episode,
-            progress=not args.no_progress)
+            progress=not args.no_progress, label=label)
     if args.episode is None:
         print_summary(results, args.out)
     return 0

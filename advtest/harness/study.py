@@ -18,6 +18,7 @@ from typing import Any
 
 from advtest import __version__
 from advtest.agents.policies import SHIPPED_NAMES, read_manifest, shipped_policy_path
+from advtest.attack import victim_identity
 from advtest.harness.runner import RunOutcome, default_workers
 from advtest.metrics import summarize
 from advtest.provenance import git_commit
@@ -105,7 +106,8 @@ def condition_entry(outcome: RunOutcome) -> dict[str, Any]:
         "wall_time_s": round(outcome.wall_time_s, 2),
         "metrics": summarize(outcome.records),
         "adversary_provenance": adversary_provenance(
-            spec.adversary, outcome.adversary_sha256, outcome.victim_sha256,
+            spec.adversary, outcome.adversary_sha256,
+            victim_identity(spec.victim, outcome.victim_sha256),
             outcome.records[0].scenario if outcome.records else spec.scenario),
     }
 
