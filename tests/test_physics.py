@@ -320,3 +320,20 @@ def test_to_controls_batch_gives_each_rows_floats_bit_for_bit(rows):
     for row, controls in zip(actions, got, strict=True):
         want = to_controls(row)
         assert np.array(controls).tobytes() == np.array(want).tobytes(), (row, want, controls)
+
+
+def test_a_match_without_record_steps_the_same_and_keeps_no_trajectory():
+    # The batched training env builds its matches with record=False: the same observations,
+    # outcomes and info; only the record's trajectory and distances are not kept.
+    layout = sample_layout(ADJACENT_EXIT, 5)
+    kept, bare = Match(layout), Match(layout, record=False)
+    rng = np.random.default_rng(0)
+    while not kept.done:
+        victim, adversary = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
+        a, b = kept.step(victim, [adversary]), bare.step(victim, [adversary])
+        assert a == b and bare.done == kept.done
+        np.testing.assert_array_equal(kept.victim_observation(), bare.victim_observation())
+        np.testing.assert_array_equal(kept.adversary_observation(), bare.adversary_observation())
+    assert kept.info() == bare.info() and kept.trajectory()["victim"]
+    with pytest.raises(RuntimeError, match="record=False"):
+        bare.trajectory()

@@ -94,7 +94,7 @@ class BatchedAdversarialVecEnv(_MatchIndices, VecEnv):
         layout = self._factory(int(seq.generate_state(1)[0] >> 1))
         if not layout.adversaries:
             raise ValueError(f"scenario {layout.scenario!r} has no adversary to train")
-        return Match(layout)
+        return Match(layout, record=False)  # no trajectory: training reads none
 
     def _obs(self, match: Match, index: int = 0) -> np.ndarray:
         obs = match.adversary_observation(index)

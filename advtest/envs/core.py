@@ -262,10 +262,14 @@ class Match:
         layout: The scene.
         block_variants: Also count blocking steps under every definition of
             ``BLOCK_VARIANTS`` (for reports' sensitivity tables; costs a little per step).
+        record: Keep what only an episode's record reads: the trajectory (``trajectory()``),
+            the closest approach of the cars and how far each adversary moved. Training envs
+            leave it out; observations, rewards and ``info()`` are the same either way.
     """
 
-    def __init__(self, layout: Layout, block_variants: bool = False) -> None:
+    def __init__(self, layout: Layout, block_variants: bool = False, record: bool = True) -> None:
         self.layout = layout
+        self._record = record
         self.world = World(layout)
         self._variant_boxes: list[tuple[str, BoxTest, str]] = []
         if block_variants and layout.adversaries:
@@ -298,8 +302,9 @@ class Match:
         self.victim_stack.reset(self._victim_frame())
         for i, stack in enumerate(self.adversary_stacks):
             stack.reset(self._adversary_frame(i))
-        self._record_poses()
-        self._update_distance()
+        if record:
+            self._record_poses()
+            self._update_distance()
 
     # -- geometry --------------------------------------------------------------------------
     def _to_target_frame(self, x_m: float, y_m: float) -> tuple[float, float]:
@@ -458,8 +463,9 @@ class Match:
             self.victim_stack.push(self._victim_frame())
         for i, stack in enumerate(self.adversary_stacks):
             stack.push(self._adversary_frame(i))
-        self._record_poses()
-        self._update_distance()
+        if self._record:
+            self._record_poses()
+            self._update_distance()
         if terminated or truncated:
             self.done = True
             self.termination = termination
@@ -574,6 +580,8 @@ class Match:
 
     def trajectory(self) -> dict[str, Any]:
         """The decimated trajectory of the episode for its record (final pose always kept)."""
+        if not self._record:
+            raise RuntimeError("this match was built with record=False: it keeps no trajectory")
         tally = self.tally
         stride = max(1, math.ceil(len(tally.victim_path) / MAX_TRAJECTORY_POSES))
         final_v = self._pose_of(self.world.victim)
