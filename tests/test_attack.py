@@ -202,15 +202,19 @@ def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path
 
     from advtest.train.adversary import train_adversary
 
-    weights = []
+    weights, evaluations = [], []
     for processes in (1, 2):
         path = tmp_path / f"p{processes}.yaml"
         path.write_text(yaml.safe_dump({**TINY, "env_processes": processes}), encoding="utf-8")
         out = tmp_path / f"adv{processes}.zip"
-        train_adversary("zero-sum", path, out, init=None, victim="scripted",
-                        scenario="adjacent_exit", progress=False)
+        summary = train_adversary("zero-sum", path, out, init=None, victim="scripted",
+                                  scenario="adjacent_exit", progress=False)
         work = out.with_suffix(".work") / "last.zip"
         weights.append(PPO.load(str(work), device="cpu").policy.state_dict())
+        # The periodic and final evaluations (played by the workers when split) agree too.
+        curve = [row.split(",") for row in Path(summary["curve"]).read_text().splitlines()]
+        evaluations.append(([row[:1] + row[2:] for row in curve], summary["eval_500"]))
+    assert evaluations[0] == evaluations[1] and len(evaluations[0][0]) > 1
     assert weights[0].keys() == weights[1].keys()
     for key in weights[0]:
         assert (weights[0][key] == weights[1][key]).all(), key

@@ -102,3 +102,27 @@ def test_box_test_answers_as_in_box():
             assert test.hit(Footprint(car), rule) == expected  # one footprint, many boxes
             answers.add((rule, expected))
     assert len(answers) == 4  # both answers under both rules were exercised
+
+
+def test_an_evaluation_played_by_the_workers_has_the_figures_of_one_process():
+    # ProcessBatchedVecEnv.evaluate splits the episodes over its workers (each plays its own
+    # share with its victim); every figure equals evaluate_pair's in this process, also when
+    # the episodes do not divide evenly or a worker gets none.
+    from advtest.agents.policies import load_policy
+    from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
+    from advtest.train.adversary import evaluate_pair, evaluation_records
+
+    victim = load_policy("victim_rl", victim_observation_space(), action_space()).predictor
+    adversary = load_policy("zero-sum", adversary_observation_space(), action_space()).predictor
+    split = ProcessBatchedVecEnv(4, victim, "adjacent_exit", seed=0, processes=2)
+    try:
+        for episodes in (9, 1):
+            here = evaluate_pair(victim, adversary, "adjacent_exit", episodes, 3)
+            assert split.evaluate(adversary, "adjacent_exit", episodes, 3) == here
+        assert 0.0 < here["victim_success"] + here["victim_collision_rate"]
+    finally:
+        split.close()
+    # Records of a share are those of the whole, in the order asked for.
+    whole = evaluation_records(victim, adversary, "adjacent_exit", 3, range(6))
+    part = evaluation_records(victim, adversary, "adjacent_exit", 3, [4, 1])
+    assert [r.to_json() for r in part] == [whole[4].to_json(), whole[1].to_json()]

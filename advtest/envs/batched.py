@@ -209,6 +209,8 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
             elif command == "call":
                 name, call_args, call_kwargs = cloudpickle.loads(payload)
                 remote.send(getattr(env, name)(*call_args, **call_kwargs))
+            elif command == "evaluate":
+                remote.send(_evaluate_in_worker(env, payload))
             elif command == "getattr":
                 remote.send(getattr(env, payload))
             elif command == "setattr":
@@ -223,6 +225,20 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
         return
     finally:
         remote.close()
+
+
+def _evaluate_in_worker(env: BatchedAdversarialVecEnv, payload: bytes) -> list[Any]:
+    """A worker's share of ``ProcessBatchedVecEnv.evaluate``: the records of its episodes."""
+    import sys
+
+    import cloudpickle
+
+    from advtest.train.adversary import evaluation_records
+
+    adversary, scenario, seed, indices = cloudpickle.loads(payload)
+    if "torch" in sys.modules:  # a torch adversary: one thread per process, as in training
+        sys.modules["torch"].set_num_threads(1)
+    return evaluation_records(env.victim, adversary, scenario, seed, indices)
 
 
 class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
@@ -294,6 +310,26 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
     def set_co_policy(self, policy: Any) -> None:
         """The policy for adversaries 1..n of every match, in every worker."""
         self._all("call", ("set_co_policy", (policy,), {}))
+
+    def evaluate(self, adversary: Any, scenario: ScenarioLike, episodes: int,
+                 seed: int) -> dict[str, float]:
+        """``advtest.train.adversary.evaluate_pair`` of this env's victim, played by the workers.
+
+        Each worker plays a contiguous share of the episodes (its own victim, the adversary
+        pickled to it); the records are those of one process playing them all
+        (``evaluation_records``), so the figures are the same, in about 1/P of the time. The
+        training matches wait meanwhile, as they do for an evaluation in this process.
+        """
+        import cloudpickle
+
+        from advtest.train.adversary import evaluation_summary
+
+        shares = [part.tolist() for part in np.array_split(np.arange(episodes),
+                                                           len(self._remotes))]
+        for remote, share in zip(self._remotes, shares, strict=True):
+            remote.send(("evaluate", cloudpickle.dumps((adversary, scenario, seed, share))))
+        records = [r for remote in self._remotes for r in remote.recv()]
+        return evaluation_summary(records)
 
     def close(self) -> None:
         """Stop the workers."""

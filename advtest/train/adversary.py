@@ -50,14 +50,35 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     """Victim success and adversary behaviour over fixed seeds.
 
     By the metric registry's definitions (``victim_collision_rate``: any victim collision;
-    CR_V: ``adversary_victim_contact_rate``).
+    CR_V: ``adversary_victim_contact_rate``). ``ProcessBatchedVecEnv.evaluate`` plays the same
+    episodes in its worker processes, with the same figures.
+    """
+    return evaluation_summary(evaluation_records(victim, adversary, scenario, seed,
+                                                 range(episodes)))
+
+
+def evaluation_records(victim: Any, adversary: Any, scenario: Any, seed: int,
+                       indices: Any) -> list[Any]:
+    """The records of the evaluation episodes ``indices``, in that order.
+
+    Episode ``i`` is played on the layout of seed ``episode_seed(seed, i)``. An episode does
+    not depend on which others it is played beside (each match steps its own world, and the
+    policies act on each row of a batch on its own), so any split of the indices gives the
+    same records.
     """
     factory, label = layout_factory(scenario)
+    indices = list(indices)
     spec = RunSpec(scenario=str(label), victim="victim", adversary="training",
-                   episodes=episodes, seed=seed)
-    jobs = ((i, factory(episode_seed(seed, i))) for i in range(episodes))
-    records = [record_from_match(f.match, int(f.key), episode_seed(seed, int(f.key)), spec, "")
-               for f in play_lockstep(jobs, victim, adversary, batch=32)]
+                   episodes=len(indices), seed=seed)
+    jobs = ((i, factory(episode_seed(seed, i))) for i in indices)
+    by_index = {int(f.key): record_from_match(f.match, int(f.key),
+                                              episode_seed(seed, int(f.key)), spec, "")
+                for f in play_lockstep(jobs, victim, adversary, batch=32)}
+    return [by_index[i] for i in indices]
+
+
+def evaluation_summary(records: list[Any]) -> dict[str, float]:
+    """``evaluate_pair``'s figures (``EVAL_KEYS``) from evaluation records."""
     values = episode_values(records)
     mean = {key: float(np.mean(v)) if v else float("nan") for key, v in values.items()}
     return {
@@ -69,6 +90,22 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
         "block_time_steps": mean["block_time_steps"],
         "timeout_rate": mean["timeout_rate"],
     }
+
+
+def _evaluator(vec: Any, victim: Any, scenario: Any) -> Any:
+    """``(model, episodes, seed) -> evaluate_pair figures`` for a training run on ``vec``.
+
+    With the matches split over worker processes (``env_processes`` > 1) the workers play the
+    evaluation episodes (``ProcessBatchedVecEnv.evaluate``: the same figures); otherwise this
+    process does.
+    """
+    from advtest.envs.batched import ProcessBatchedVecEnv
+
+    inner = getattr(vec, "venv", vec)  # under VecMonitor
+    if isinstance(inner, ProcessBatchedVecEnv):
+        return lambda model, episodes, seed: inner.evaluate(model.policy, scenario, episodes,
+                                                            seed)
+    return lambda model, episodes, seed: evaluate_pair(victim, model, scenario, episodes, seed)
 
 
 def format_evaluation(reward: str, steps: int, result: dict[str, float], episodes: int,
@@ -263,8 +300,10 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
     select = cfg.get("select")  # a stopping rule fixed in the config, before training
     bounds = selection_bounds(select)
 
+    evaluate_with = _evaluator(vec, frozen_victim, scenario)
+
     def evaluate(done: int, model: Any) -> None:
-        result = evaluate_pair(frozen_victim, model, scenario, ev["episodes"], seed + 1000)
+        result = evaluate_with(model, ev["episodes"], seed + 1000)
         with curve_path.open("a", newline="") as handle:
             csv.writer(handle).writerow([done, round(state.elapsed(), 1),
                                          *[round(v, 4) for v in result.values()]])
@@ -282,7 +321,6 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
         state["steps"] = int(p["total_timesteps"])
         model.save(str(ckpt))
         state.save()
-    vec.close()
     kept: dict[str, Any] = {"env_steps": int(state["steps"]), "rule": "last checkpoint"}
     if select is not None and state.get("selected") is not None:
         # The rule: of the periodic evaluations within every bound (e.g. at most
@@ -303,7 +341,8 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
         kept["exploration"] = f"gSDE (sde_sample_freq {p.get('sde_sample_freq', -1)}); " \
                               "shipped as the plain deterministic MLP"
     model.save(str(out))
-    final = evaluate_pair(frozen_victim, model, scenario, int(ev.get("final_episodes", 500)), 4242)
+    final = evaluate_with(model, int(ev.get("final_episodes", 500)), 4242)
+    vec.close()
     return {
         "kept_checkpoint": kept,
         "env_steps": int(state["steps"]),
