@@ -170,6 +170,16 @@ def test_malformed_action_rows_are_policy_faults(short: Path, tmp_path: Path) ->
     assert all("shape (3,)" in (r.fault or "") for r in records)
 
 
+def test_malformed_adversary_rows_are_policy_faults(short: Path, tmp_path: Path) -> None:
+    # An adversary returning 3 controls a row: each episode ends as a fault, the run goes on.
+    execute(RunSpec(str(short), "scripted", "three", 4, seed=0), tmp_path, workers=1,
+            progress=False, predictors={"three": BadAdversary([0.0, 0.0, 0.0])})
+    records = read_records(tmp_path / "episodes.jsonl")
+    assert [r.episode for r in records] == list(range(4))
+    assert {r.termination for r in records} == {"policy_fault"}
+    assert all("adversary action has shape (3,)" in (r.fault or "") for r in records)
+
+
 @pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0], [0, 0, np.inf, 0]], ids=["nan", "steer_inf"])
 def test_adversary_faults_are_recorded_and_the_run_goes_on(short: Path, tmp_path: Path,
                                                            bad: list[float]) -> None:

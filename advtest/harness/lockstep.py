@@ -89,8 +89,8 @@ def play_lockstep(
                                              active[0][1].layout.episode.dt_s)
             else:
                 rows = _actions(adversary, a_obs)
-            for k, ((i, _), row) in enumerate(zip(rows_of, rows, strict=True)):
-                adv_actions_of.setdefault(i, []).append((k, row))
+            for (i, j), row in zip(rows_of, rows, strict=True):
+                adv_actions_of.setdefault(i, []).append((j, row))
         still: list[tuple[Any, Match]] = []
         healthy: list[int] = []
         for i, (_, match) in enumerate(active):
@@ -101,15 +101,15 @@ def play_lockstep(
                 match.fault(fault)
             else:
                 healthy.append(i)
-        # Physical controls of every row at once, after _fault clipped them in place (the
-        # adversaries' rows stacked in their order k, which is also the dict's order).
-        v_ctrl = to_controls_batch(v_act) if healthy else []
-        a_ctrl = to_controls_batch(np.stack([row for rs in adv_actions_of.values()
-                                             for _, row in rs])) if adv_actions_of else []
+        # Physical controls of the healthy matches' rows at once (each of shape (4,), after
+        # _fault clipped it in place); a faulted match's rows, of any shape, are left out.
+        v_ctrl = to_controls_batch(v_act[healthy]) if healthy else []
+        a_rows = [row for i in healthy for _, row in adv_actions_of.get(i, [])]
+        a_ctrl = iter(to_controls_batch(np.stack(a_rows)) if a_rows else [])
         stepped: list[Match] = []
-        for i in healthy:
+        for controls, i in zip(v_ctrl, healthy, strict=True):
             match = active[i][1]
-            match.step(v_ctrl[i], [a_ctrl[k] for k, _ in adv_actions_of.get(i, [])],
+            match.step(controls, [next(a_ctrl) for _ in adv_actions_of.get(i, [])],
                        defer_victim_frame=True, physical=True)
             stepped.append(match)
         push_victim_frames(stepped)
