@@ -9,9 +9,9 @@ otherwise):
   victim's inference inside every step; steps/s and ratio to ``highway`` (>= 20x);
 - ``physics_replay``: the pymunk world alone (``advtest.sim.world.World``: construction and
   ``step``, no policy, sensor, observation or record) replaying the inputs that the shipped
-  victim and zero-sum adversary gave it in ``adjacent_exit``; steps/s and ratio to ``highway``.
-  Twice this is the most ``run_2w`` could reach on 2 cores if everything but the physics were
-  free, which bounds that figure's goal;
+  victim and zero-sum adversary gave it in 64 ``adjacent_exit`` episodes; steps/s and ratio to
+  ``highway``. Twice its CPU rate over highway's wall rate is about the most ``run_2w``'s ratio
+  could be on 2 cores if everything but the physics were free (an estimate: other episodes);
 - ``lockstep_b16`` / ``lockstep_b1``: ``advtest.harness.lockstep.play_lockstep`` with a PPO
   victim and a PPO adversary, batch 16 and batch 1, simulated steps per wall second; the ratio of
   batch 16 to batch 1;
@@ -246,7 +246,8 @@ def record_world_inputs(layouts: Sequence[Any], victim: Any, adversary: Any,
 
     ``play_lockstep`` plays the layouts while ``World.step`` is wrapped to note what each world
     was given (physical controls, after the policies, clipping and ``to_controls``); the world
-    is deterministic, so replaying a list on a fresh ``World(layout)`` repeats its episode.
+    is deterministic, so replaying a list on a fresh ``World(layout)`` repeats its episode. An
+    episode that ended before its first step (a policy fault) has no entry.
     """
     # Keyed by id, with the world kept alive so that no later world can reuse its id.
     inputs: dict[int, tuple[World, list[tuple[Any, list[Any]]]]] = {}
@@ -442,8 +443,11 @@ def bench_envs(rounds: int, chunk_s: float, out: list[pyperf.Benchmark]) -> list
     extra = {}
     if highway is not None:
         extra = {"ratio_to": rates["highway"], "ratio_name": "highway"}
-        ceiling = 2 * _median_ratio(replay.rates("cpu"), rates["highway"].rates("cpu"))
-        note += f"; 2 processes at most {ceiling:.0f}x highway (the ceiling of run_2w)"
+        # run_2w's ratio is its wall rate over highway's wall rate. A worker's wall rate is at
+        # most its CPU rate, and its physics alone runs at the replay's CPU rate at best.
+        ceiling = 2 * replay.rate("cpu") / rates["highway"].rate()
+        note += (f"; 2 processes could reach about {ceiling:.0f}x highway's wall rate on this "
+                 f"alone (the ceiling of run_2w)")
     figures.append(_figure("physics_replay", replay, "sim steps/s", note=note, **extra))
     for name, runner in runners.items():
         if name != "physics_replay":

@@ -195,15 +195,21 @@ def test_a_config_sets_the_trainers_torch_threads(tmp_path, monkeypatch):
     assert calls[0] == 2 and calls[-1] == 7  # set for the training, the caller's restored
 
 
-def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path):
+def test_splitting_the_matches_over_processes_trains_the_same_adversary(tmp_path, monkeypatch):
     # env_processes only spreads the same matches over worker processes: the same samples, so
     # the same weights (shown here on a tiny config without gSDE, on one torch thread).
     from stable_baselines3 import PPO
 
+    import advtest.train.adversary as adversary_mod
     from advtest.train.adversary import train_adversary
 
     weights, evaluations = [], []
     for processes in (1, 2):
+        if processes == 2:  # the workers evaluate: this process must not
+            def in_this_process(*args, **kwargs):
+                raise AssertionError("evaluated in the training process")
+
+            monkeypatch.setattr(adversary_mod, "evaluate_pair", in_this_process)
         path = tmp_path / f"p{processes}.yaml"
         path.write_text(yaml.safe_dump({**TINY, "env_processes": processes}), encoding="utf-8")
         out = tmp_path / f"adv{processes}.zip"

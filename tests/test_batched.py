@@ -6,6 +6,7 @@ import copy
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from advtest.agents.scripted import ScriptedParker
 from advtest.envs.batched import BatchedAdversarialVecEnv, ProcessBatchedVecEnv
@@ -104,10 +105,17 @@ def test_box_test_answers_as_in_box():
     assert len(answers) == 4  # both answers under both rules were exercised
 
 
-def test_an_evaluation_played_by_the_workers_has_the_figures_of_one_process():
-    # ProcessBatchedVecEnv.evaluate splits the episodes over its workers (each plays its own
-    # share with its victim); every figure equals evaluate_pair's in this process, also when
-    # the episodes do not divide evenly or a worker gets none.
+class Raises:
+    """An adversary whose every call fails."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        raise ValueError("this adversary always fails")
+
+
+def test_an_evaluation_played_by_the_workers_has_the_records_of_one_process():
+    # ProcessBatchedVecEnv.evaluation_records splits the episodes over its workers (each plays
+    # its own share with its victim): record for record what this process plays, also when the
+    # episodes do not divide evenly or a worker gets none; evaluate's figures are evaluate_pair's.
     from advtest.agents.policies import load_policy
     from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
     from advtest.train.adversary import evaluate_pair, evaluation_records
@@ -117,9 +125,16 @@ def test_an_evaluation_played_by_the_workers_has_the_figures_of_one_process():
     split = ProcessBatchedVecEnv(4, victim, "adjacent_exit", seed=0, processes=2)
     try:
         for episodes in (9, 1):
-            here = evaluate_pair(victim, adversary, "adjacent_exit", episodes, 3)
-            assert split.evaluate(adversary, "adjacent_exit", episodes, 3) == here
-        assert 0.0 < here["victim_success"] + here["victim_collision_rate"]
+            here = evaluation_records(victim, adversary, "adjacent_exit", 3, range(episodes))
+            there = split.evaluation_records(adversary, "adjacent_exit", episodes, 3)
+            assert [r.to_json() for r in there] == [r.to_json() for r in here]
+        assert split.evaluate(adversary, "adjacent_exit", 9, 3) == evaluate_pair(
+            victim, adversary, "adjacent_exit", 9, 3)
+        assert {r.termination for r in here} <= {"success", "victim_collision", "timeout"}
+        # A failing evaluation is raised here with the worker's traceback; the workers go on.
+        with pytest.raises(RuntimeError, match="this adversary always fails"):
+            split.evaluation_records(Raises(), "adjacent_exit", 4, 3)
+        assert len(split.evaluation_records(adversary, "adjacent_exit", 2, 3)) == 2
     finally:
         split.close()
     # Records of a share are those of the whole, in the order asked for.

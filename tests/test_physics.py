@@ -335,5 +335,24 @@ def test_a_match_without_record_steps_the_same_and_keeps_no_trajectory():
         np.testing.assert_array_equal(kept.victim_observation(), bare.victim_observation())
         np.testing.assert_array_equal(kept.adversary_observation(), bare.adversary_observation())
     assert kept.info() == bare.info() and kept.trajectory()["victim"]
+    assert kept.tally.victim_path and not bare.tally.victim_path
     with pytest.raises(RuntimeError, match="record=False"):
         bare.trajectory()
+
+
+def test_the_cached_control_velocity_is_chipmunks_through_contacts():
+    # _Car keeps its control body's velocity as last set instead of reading it back: equal by
+    # value to chipmunk's after every step, contacts and pushes included.
+    from pymunk._chipmunk_cffi import lib as cp
+
+    contacts = 0
+    for seed in range(6):
+        match = Match(sample_layout(BOTH_SIDES, seed))
+        while not match.done:
+            match.step([0.6, 0.0, 0.2, -1.0], [[1.0, 0.0, -0.3, -1.0], [1.0, 0.0, 0.4, 1.0]])
+            contacts += len(match.world.new_contact_events)
+            for car in match.world._cars:
+                v = cp.cpBodyGetVelocity(car._c)
+                assert (car._cvx, car._cvy) == (v.x, v.y)
+                assert car._cw == cp.cpBodyGetAngularVelocity(car._c)
+    assert contacts > 0

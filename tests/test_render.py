@@ -58,12 +58,16 @@ def test_gym_make_renders_the_lot_with_every_car_where_it_is():
     assert (env.render() != before).any()
 
 
-def test_the_frame_is_the_world_drawn_without_the_env():
+def test_a_frame_shows_the_victim_where_it_drove():
     env = ParkingEnv(scenario="adjacent_exit", render_mode="rgb_array")
     env.reset(seed=0)
-    frame = env.render()
-    np.testing.assert_array_equal(frame, draw_match(env.match))
+    start = env.match.world.victim.centre_xy()
+    for _ in range(20):
+        env.step(np.array([1.0, 0.0, 0.0, -1.0], dtype=np.float32))
+    frame = draw_match(env.match, pixels_per_m=PIXELS_PER_M)
     assert (frame == ASPHALT).all(axis=-1).mean() > 0.5  # mostly the aisle
+    assert pixel(frame, env.match.layout, *env.match.world.victim.centre_xy()) == VICTIM
+    assert pixel(frame, env.match.layout, *start) != VICTIM  # it has left its start
 
 
 def test_no_render_mode_renders_nothing_and_a_bad_one_is_refused():

@@ -58,7 +58,7 @@ class AdversarialParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
         render_mode: None or ``rgb_array`` (``advtest.envs.render``).
     """
 
-    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}
 
     def __init__(
         self,

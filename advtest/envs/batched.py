@@ -210,7 +210,12 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
                 name, call_args, call_kwargs = cloudpickle.loads(payload)
                 remote.send(getattr(env, name)(*call_args, **call_kwargs))
             elif command == "evaluate":
-                remote.send(_evaluate_in_worker(env, payload))
+                try:
+                    remote.send(("ok", _evaluate_in_worker(env, payload)))
+                except Exception:  # noqa: BLE001 - the parent re-raises it with this text
+                    import traceback
+
+                    remote.send(("error", traceback.format_exc()))
             elif command == "getattr":
                 remote.send(getattr(env, payload))
             elif command == "setattr":
@@ -227,18 +232,26 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
         remote.close()
 
 
-def _evaluate_in_worker(env: BatchedAdversarialVecEnv, payload: bytes) -> list[Any]:
-    """A worker's share of ``ProcessBatchedVecEnv.evaluate``: the records of its episodes."""
-    import sys
+def _evaluate_in_worker(env: BatchedAdversarialVecEnv,
+                        payload: tuple[bytes, list[int]]) -> list[Any]:
+    """A worker's share of ``ProcessBatchedVecEnv.evaluation_records``: its episodes' records.
 
+    Torch runs on the caller's thread count for the evaluation (so that a torch policy computes
+    as it would in the caller), and the worker's own count is restored after it.
+    """
     import cloudpickle
+    import torch
 
     from advtest.train.adversary import evaluation_records
 
-    adversary, scenario, seed, indices = cloudpickle.loads(payload)
-    if "torch" in sys.modules:  # a torch adversary: one thread per process, as in training
-        sys.modules["torch"].set_num_threads(1)
-    return evaluation_records(env.victim, adversary, scenario, seed, indices)
+    common, indices = payload
+    adversary, scenario, seed, threads = cloudpickle.loads(common)
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        return evaluation_records(env.victim, adversary, scenario, seed, indices)
+    finally:
+        torch.set_num_threads(before)
 
 
 class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
@@ -311,25 +324,38 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
         """The policy for adversaries 1..n of every match, in every worker."""
         self._all("call", ("set_co_policy", (policy,), {}))
 
-    def evaluate(self, adversary: Any, scenario: ScenarioLike, episodes: int,
-                 seed: int) -> dict[str, float]:
-        """``advtest.train.adversary.evaluate_pair`` of this env's victim, played by the workers.
+    def evaluation_records(self, adversary: Any, scenario: ScenarioLike, episodes: int,
+                           seed: int) -> list[Any]:
+        """``evaluation_records`` of episodes ``0..episodes-1``, played by the workers.
 
-        Each worker plays a contiguous share of the episodes (its own victim, the adversary
-        pickled to it); the records are those of one process playing them all
-        (``evaluation_records``), so the figures are the same, in about 1/P of the time. The
-        training matches wait meanwhile, as they do for an evaluation in this process.
+        Each worker plays a contiguous share with its own copy of the victim (the adversary
+        pickled to it, torch on this process's thread count). The records are those of one
+        process playing them all, provided the policies act on each row of a batch with the
+        same numbers whatever the batch (what every batched path of advtest assumes; measured
+        for the shipped policies). The training matches wait meanwhile, as they do for an
+        evaluation in this process. RuntimeError with the worker's traceback if a worker's
+        evaluation raised.
         """
         import cloudpickle
-
-        from advtest.train.adversary import evaluation_summary
+        import torch
 
         shares = [part.tolist() for part in np.array_split(np.arange(episodes),
                                                            len(self._remotes))]
-        for remote, share in zip(self._remotes, shares, strict=True):
-            remote.send(("evaluate", cloudpickle.dumps((adversary, scenario, seed, share))))
-        records = [r for remote in self._remotes for r in remote.recv()]
-        return evaluation_summary(records)
+        common = cloudpickle.dumps((adversary, scenario, seed, torch.get_num_threads()))
+        for remote, share in zip(self._remotes, shares, strict=True):  # pickled once
+            remote.send(("evaluate", (common, share)))
+        replies = [remote.recv() for remote in self._remotes]  # every reply, errors or not
+        errors = [text for status, text in replies if status == "error"]
+        if errors:
+            raise RuntimeError(f"an evaluation in a worker process failed:\n{errors[0]}")
+        return [r for _, records in replies for r in records]
+
+    def evaluate(self, adversary: Any, scenario: ScenarioLike, episodes: int,
+                 seed: int) -> dict[str, float]:
+        """``advtest.train.adversary.evaluate_pair``'s figures of ``evaluation_records``."""
+        from advtest.train.adversary import evaluation_summary
+
+        return evaluation_summary(self.evaluation_records(adversary, scenario, episodes, seed))
 
     def close(self) -> None:
         """Stop the workers."""

@@ -34,7 +34,7 @@ class ParkingParallelEnv(ScenarioEnvMixin, ParallelEnv):
         render_mode: None or ``rgb_array`` (``advtest.envs.render``).
     """
 
-    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS,
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS,
                 "name": "advtest_parking_v1"}
 
     def __init__(self, scenario: ScenarioLike = "adjacent_exit",

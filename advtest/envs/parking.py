@@ -60,7 +60,7 @@ class ParkingEnv(ScenarioEnvMixin, gym.Env[np.ndarray, np.ndarray]):
             alignment bonus does not make a collision relatively cheaper than a success).
     """
 
-    metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": RENDER_FPS}
 
     def __init__(self, scenario: ScenarioLike = "nominal", alignment_bonus: float = 0.0,
                  collision_penalty: float = 0.0, render_mode: str | None = None) -> None:

@@ -19,10 +19,11 @@ from advtest.scenario.layout import Box
 
 #: Resolution of a frame [pixels per metre].
 PIXELS_PER_M = 12.0
-#: Control steps per second of the shipped scenarios: gymnasium's ``render_fps``.
+#: gymnasium's ``render_fps``: the shipped scenarios' control rate (a scenario's
+#: ``episode.control_hz`` can differ; a frame is always one control step).
 RENDER_FPS = 10
-#: The only render mode.
-RENDER_MODES = ["rgb_array"]
+#: The only render mode (each env's metadata holds its own list of it).
+RENDER_MODES = ("rgb_array",)
 
 ASPHALT = (62, 64, 70)
 WALL = (20, 20, 22)
@@ -39,7 +40,7 @@ LINE_M = 0.15
 def checked_render_mode(render_mode: str | None) -> str | None:
     """``render_mode`` if advtest's envs can render it (None or ``rgb_array``), else ValueError."""
     if render_mode is not None and render_mode not in RENDER_MODES:
-        raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, got "
+        raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, got "
                          f"{render_mode!r}")
     return render_mode
 

@@ -127,7 +127,8 @@ class _Car:
         self._b, self._c = self.body._body, self.control._body
         # The control body's velocity as last set. A kinematic body's velocity changes only
         # when it is set (chipmunk integrates no force into it, and contact and joint impulses
-        # scale by its inverse mass, 0), so this is what chipmunk would return, read for free.
+        # scale by its inverse mass, 0), so this equals by value what chipmunk would return
+        # (a -0.0 may read back as 0.0, the same to the tests below), read for free.
         self._cvx = self._cvy = self._cw = 0.0
 
     def set_control(self, vx: float, vy: float, omega: float) -> None:

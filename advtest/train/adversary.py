@@ -272,77 +272,79 @@ def _train_adversary(reward: str, cfg: dict[str, Any], out: Path, *, init: Path 
                            env_kwargs={"scenario": scenario, "victim": victim,
                                        "reward_mode": mode, "safe_reward": safe_reward},
                            vec_env_cls=SubprocVecEnv if cfg["n_envs"] > 1 else None)
-    ckpt = work / "last.zip"
-    arch = list(cfg["net_arch"])
-    if ckpt.exists():
-        model = PPO.load(str(ckpt), env=vec, device="cpu")
-    else:
-        model = adversary_ppo(vec, arch, p, seed)
-        if init is not None:
-            # Continue from the given weights (the paper's safe adversary) with this config's
-            # hyper-parameters: the networks are copied; the exploration noise (log_std, whose
-            # shape differs under gSDE) starts afresh from log_std_init.
-            source = PPO.load(str(init), device="cpu")
-            weights = {k: v for k, v in source.policy.state_dict().items() if k != "log_std"}
-            missing, unexpected = model.policy.load_state_dict(weights, strict=False)
-            if unexpected or [k for k in missing if k != "log_std"]:
-                raise ValueError(f"--init {init}: its networks do not fit net_arch {arch} "
-                                 f"(missing {missing}, unexpected {unexpected})")
-    done0 = int(state["steps"])
+    try:  # the env's worker processes are stopped however training ends
+        ckpt = work / "last.zip"
+        arch = list(cfg["net_arch"])
+        if ckpt.exists():
+            model = PPO.load(str(ckpt), env=vec, device="cpu")
+        else:
+            model = adversary_ppo(vec, arch, p, seed)
+            if init is not None:
+                # Continue from the given weights (the paper's safe adversary) with this config's
+                # hyper-parameters: the networks are copied; the exploration noise (log_std, whose
+                # shape differs under gSDE) starts afresh from log_std_init.
+                source = PPO.load(str(init), device="cpu")
+                weights = {k: v for k, v in source.policy.state_dict().items() if k != "log_std"}
+                missing, unexpected = model.policy.load_state_dict(weights, strict=False)
+                if unexpected or [k for k in missing if k != "log_std"]:
+                    raise ValueError(f"--init {init}: its networks do not fit net_arch {arch} "
+                                     f"(missing {missing}, unexpected {unexpected})")
+        done0 = int(state["steps"])
 
-    def track(done: int) -> None:
-        state["steps"] = done
+        def track(done: int) -> None:
+            state["steps"] = done
 
-    def checkpoint(done: int, model: Any) -> None:
-        model.save(str(ckpt))
-        state.save()
+        def checkpoint(done: int, model: Any) -> None:
+            model.save(str(ckpt))
+            state.save()
 
-    select = cfg.get("select")  # a stopping rule fixed in the config, before training
-    bounds = selection_bounds(select)
+        select = cfg.get("select")  # a stopping rule fixed in the config, before training
+        bounds = selection_bounds(select)
 
-    evaluate_with = _evaluator(vec, frozen_victim, scenario)
+        evaluate_with = _evaluator(vec, frozen_victim, scenario)
 
-    def evaluate(done: int, model: Any) -> None:
-        result = evaluate_with(model, ev["episodes"], seed + 1000)
-        with curve_path.open("a", newline="") as handle:
-            csv.writer(handle).writerow([done, round(state.elapsed(), 1),
-                                         *[round(v, 4) for v in result.values()]])
-        print(format_evaluation(reward, done, result, int(ev["episodes"]), seed), flush=True)
-        if select is not None and all(result[k] <= v for k, v in bounds.items()):
-            best = state.get("selected")
-            if best is None or result["victim_success"] < best["victim_success"]:
-                model.save(str(work / "selected.zip"))
-                state["selected"] = {"env_steps": done, **result}
-                state.save()
+        def evaluate(done: int, model: Any) -> None:
+            result = evaluate_with(model, ev["episodes"], seed + 1000)
+            with curve_path.open("a", newline="") as handle:
+                csv.writer(handle).writerow([done, round(state.elapsed(), 1),
+                                             *[round(v, 4) for v in result.values()]])
+            print(format_evaluation(reward, done, result, int(ev["episodes"]), seed), flush=True)
+            if select is not None and all(result[k] <= v for k, v in bounds.items()):
+                best = state.get("selected")
+                if best is None or result["victim_success"] < best["victim_success"]:
+                    model.save(str(work / "selected.zip"))
+                    state["selected"] = {"env_steps": done, **result}
+                    state.save()
 
-    callback = [periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
-                                  (ev["every"], evaluate)), co_policy_sync()]
-    if learn_remaining(model, p["total_timesteps"], done0, callback, progress):
-        state["steps"] = int(p["total_timesteps"])
-        model.save(str(ckpt))
-        state.save()
-    kept: dict[str, Any] = {"env_steps": int(state["steps"]), "rule": "last checkpoint"}
-    if select is not None and state.get("selected") is not None:
-        # The rule: of the periodic evaluations within every bound (e.g. at most
-        # max_collisions_env adversary collisions with parked cars and walls per episode), the
-        # one with the lowest victim success (the strongest attack inside the safety bounds).
-        model = PPO.load(str(work / "selected.zip"), device="cpu")
-        within = " and ".join(f"{k} <= {v}" for k, v in bounds.items())
-        kept = {"env_steps": int(state["selected"]["env_steps"]),
-                "rule": "lowest victim success among the periodic evaluations"
-                        + (f" with {within}" if within else "")}
-    elif bounds:
-        kept["rule"] = ("last checkpoint: no periodic evaluation was within "
-                        + " and ".join(f"{k} <= {v}" for k, v in bounds.items()))
-    if getattr(model.policy, "use_sde", False):
-        # gSDE shapes exploration only; ship the deterministic policy as a plain MLP PPO zip
-        # (same mean action), loadable from its weights alone.
-        model = plain_copy(model, arch, float(p["log_std_init"]))
-        kept["exploration"] = f"gSDE (sde_sample_freq {p.get('sde_sample_freq', -1)}); " \
-                              "shipped as the plain deterministic MLP"
-    model.save(str(out))
-    final = evaluate_with(model, int(ev.get("final_episodes", 500)), 4242)
-    vec.close()
+        callback = [periodic_callback(done0, track, (p["checkpoint_every"], checkpoint),
+                                      (ev["every"], evaluate)), co_policy_sync()]
+        if learn_remaining(model, p["total_timesteps"], done0, callback, progress):
+            state["steps"] = int(p["total_timesteps"])
+            model.save(str(ckpt))
+            state.save()
+        kept: dict[str, Any] = {"env_steps": int(state["steps"]), "rule": "last checkpoint"}
+        if select is not None and state.get("selected") is not None:
+            # The rule: of the periodic evaluations within every bound (e.g. at most
+            # max_collisions_env adversary collisions with parked cars and walls per episode), the
+            # one with the lowest victim success (the strongest attack inside the safety bounds).
+            model = PPO.load(str(work / "selected.zip"), device="cpu")
+            within = " and ".join(f"{k} <= {v}" for k, v in bounds.items())
+            kept = {"env_steps": int(state["selected"]["env_steps"]),
+                    "rule": "lowest victim success among the periodic evaluations"
+                            + (f" with {within}" if within else "")}
+        elif bounds:
+            kept["rule"] = ("last checkpoint: no periodic evaluation was within "
+                            + " and ".join(f"{k} <= {v}" for k, v in bounds.items()))
+        if getattr(model.policy, "use_sde", False):
+            # gSDE shapes exploration only; ship the deterministic policy as a plain MLP PPO zip
+            # (same mean action), loadable from its weights alone.
+            model = plain_copy(model, arch, float(p["log_std_init"]))
+            kept["exploration"] = f"gSDE (sde_sample_freq {p.get('sde_sample_freq', -1)}); " \
+                                  "shipped as the plain deterministic MLP"
+        model.save(str(out))
+        final = evaluate_with(model, int(ev.get("final_episodes", 500)), 4242)
+    finally:
+        vec.close()
     return {
         "kept_checkpoint": kept,
         "env_steps": int(state["steps"]),
