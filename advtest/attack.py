@@ -61,10 +61,10 @@ def default_cache() -> Path:
 def default_config(reward: str) -> Path:
     """The shipped attack recipe of a reward kind.
 
-    ``configs/attack_<reward>.yaml`` where advtest ships one (zero-sum: the shipped adversary's
-    config with its samples gathered for throughput), else the shipped adversary's own
-    ``configs/adversary_<reward>.yaml`` (safe). Which of the two is decided by the shipped
-    configs alone, not by a ``configs/`` folder where advtest happens to run.
+    ``configs/attack_<reward>.yaml`` where advtest ships one (both kinds: the shipped
+    adversary's config with its samples gathered for throughput), else the shipped adversary's
+    own ``configs/adversary_<reward>.yaml``. Which of the two is decided by the shipped configs
+    alone, not by a ``configs/`` folder where advtest happens to run.
     """
     stem = reward.replace("-", "_")
     recipe = f"attack_{stem}.yaml"

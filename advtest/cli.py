@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reward", choices=("zero-sum", "safe"), default="zero-sum")
     p.add_argument("--config", type=Path, default=None,
                    help="training config (default: configs/attack_zero_sum.yaml for "
-                        "zero-sum, configs/adversary_safe.yaml for safe)")
+                        "zero-sum, configs/attack_safe.yaml for safe)")
     p.add_argument("--steps", type=_positive, default=None, help="PPO step budget override")
     p.add_argument("--seed", type=_non_negative, default=0, help="training seed offset")
     p.add_argument("--cache", type=Path, default=None,

@@ -160,24 +160,26 @@ def test_provenance_of_a_family_adversary_names_the_family_of_a_member(monkeypat
         "transferred: trained against victim_rl (sha256 aaaaaaaaaaaa)")
 
 
-def test_the_zero_sum_recipe_differs_from_the_shipped_config_only_in_how_samples_are_gathered():
-    # `advtest attack`'s zero-sum recipe: the same reward, rollout size (4096), minibatch,
-    # epochs, PPO settings and stopping rule as the shipped adversary's config; only the
-    # matches per step, the steps per rollout (so gSDE's redraws and GAE's horizon) and the
-    # processes and threads differ. Its sample efficiency is measured in docs/performance.md.
+def test_the_attack_recipes_differ_from_the_shipped_configs_only_in_how_samples_are_gathered():
+    # `advtest attack`'s recipes (zero-sum and safe): the same reward, rollout size (4096),
+    # minibatch, epochs, PPO settings and stopping rule as the shipped adversary's config; only
+    # the matches per step, the steps per rollout (so gSDE's redraws and GAE's horizon) and the
+    # processes and threads differ. Their sample efficiency is measured in docs/performance.md.
     recipe_path = attack_mod.default_config("zero-sum")
     assert recipe_path.name == "attack_zero_sum.yaml"
-    assert attack_mod.default_config("safe").name == "adversary_safe.yaml"
-    recipe = yaml.safe_load(recipe_path.read_text(encoding="utf-8"))
-    shipped = yaml.safe_load((ROOT / "configs" / "adversary_zero_sum.yaml").read_text())
-    throughput = {"n_envs", "env_processes", "torch_threads"}
-    assert {k: v for k, v in recipe.items() if k not in throughput | {"ppo"}} == \
-        {k: v for k, v in shipped.items() if k not in throughput | {"ppo"}}
-    assert {k: v for k, v in recipe["ppo"].items() if k != "n_steps"} == \
-        {k: v for k, v in shipped["ppo"].items() if k != "n_steps"}
-    assert recipe["n_envs"] * recipe["ppo"]["n_steps"] == \
-        shipped["n_envs"] * shipped["ppo"]["n_steps"]
-    assert recipe["env_processes"] == 2 and recipe["torch_threads"] == 1
+    assert attack_mod.default_config("safe").name == "attack_safe.yaml"  # the same for safe
+    for reward in ("zero-sum", "safe"):
+        recipe = yaml.safe_load(attack_mod.default_config(reward).read_text(encoding="utf-8"))
+        shipped = yaml.safe_load((ROOT / "configs" / f"adversary_{reward.replace('-', '_')}.yaml")
+                                 .read_text())
+        throughput = {"n_envs", "env_processes", "torch_threads"}
+        assert {k: v for k, v in recipe.items() if k not in throughput | {"ppo"}} == \
+            {k: v for k, v in shipped.items() if k not in throughput | {"ppo"}}
+        assert {k: v for k, v in recipe["ppo"].items() if k != "n_steps"} == \
+            {k: v for k, v in shipped["ppo"].items() if k != "n_steps"}
+        assert recipe["n_envs"] * recipe["ppo"]["n_steps"] == \
+            shipped["n_envs"] * shipped["ppo"]["n_steps"]
+        assert recipe["env_processes"] == 2 and recipe["torch_threads"] == 1
 
 
 def test_a_config_sets_the_trainers_torch_threads(tmp_path, monkeypatch):
