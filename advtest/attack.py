@@ -96,28 +96,12 @@ def _sha256_bytes(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def _builtin_sha256(victim: str) -> str:
-    """The identity of a victim that is code, not weights: keyed by the advtest version."""
-    return _sha256_bytes(f"builtin:{victim}:{__version__}".encode())
-
-
-def victim_identity(victim: str, recorded_sha256: str | None) -> str | None:
-    """What an attack's ``victim_sha256`` would be for a run's victim (None if unknown).
-
-    A run records its victim file's sha256; the scripted parker has no file, so it is
-    identified as ``victim_sha256`` identifies it for the cache, by the code's version.
-    """
-    if recorded_sha256 is None and victim == "scripted":
-        return _builtin_sha256(victim)
-    return recorded_sha256
-
-
 def victim_sha256(victim: str) -> str:
     """The sha256 that identifies a victim: its policy file's, or the scripted parker's code."""
-    from advtest.agents.policies import sha256_of, shipped_policy_path
+    from advtest.agents.policies import builtin_sha256, sha256_of, shipped_policy_path
 
     if victim == "scripted":  # code, not weights: keyed by the advtest version
-        return _builtin_sha256(victim)
+        return builtin_sha256(victim)
     path = Path(victim)
     if not victim.endswith(".zip"):
         path = shipped_policy_path(victim)

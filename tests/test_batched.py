@@ -113,12 +113,12 @@ class Raises:
 
 
 def test_an_evaluation_played_by_the_workers_has_the_records_of_one_process():
-    # ProcessBatchedVecEnv.evaluation_records splits the episodes over its workers (each plays
-    # its own share with its victim): record for record what this process plays, also when the
-    # episodes do not divide evenly or a worker gets none; evaluate's figures are evaluate_pair's.
+    # split_evaluation_records splits the episodes over a ProcessBatchedVecEnv's workers (each
+    # plays its own share with its victim): record for record what this process plays, also
+    # when the episodes do not divide evenly or a worker gets none.
     from advtest.agents.policies import load_policy
     from advtest.spaces import action_space, adversary_observation_space, victim_observation_space
-    from advtest.train.adversary import evaluate_pair, evaluation_records
+    from advtest.train.adversary import evaluation_records, split_evaluation_records
 
     victim = load_policy("victim_rl", victim_observation_space(), action_space()).predictor
     adversary = load_policy("zero-sum", adversary_observation_space(), action_space()).predictor
@@ -126,15 +126,15 @@ def test_an_evaluation_played_by_the_workers_has_the_records_of_one_process():
     try:
         for episodes in (9, 1):
             here = evaluation_records(victim, adversary, "adjacent_exit", 3, range(episodes))
-            there = split.evaluation_records(adversary, "adjacent_exit", episodes, 3)
+            there = split_evaluation_records(split, adversary, "adjacent_exit", episodes, 3)
             assert [r.to_json() for r in there] == [r.to_json() for r in here]
-        assert split.evaluate(adversary, "adjacent_exit", 9, 3) == evaluate_pair(
-            victim, adversary, "adjacent_exit", 9, 3)
         assert {r.termination for r in here} <= {"success", "victim_collision", "timeout"}
-        # A failing evaluation is raised here with the worker's traceback; the workers go on.
+        # A failing call is raised here with the worker's traceback; the workers go on.
         with pytest.raises(RuntimeError, match="this adversary always fails"):
-            split.evaluation_records(Raises(), "adjacent_exit", 4, 3)
-        assert len(split.evaluation_records(adversary, "adjacent_exit", 2, 3)) == 2
+            split_evaluation_records(split, Raises(), "adjacent_exit", 4, 3)
+        assert len(split_evaluation_records(split, adversary, "adjacent_exit", 2, 3)) == 2
+        with pytest.raises(ValueError, match="3 argument tuples for 2 workers"):
+            split.run_in_workers(len, [(), (), ()])
     finally:
         split.close()
     # Records of a share are those of the whole, in the order asked for.

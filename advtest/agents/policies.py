@@ -121,6 +121,27 @@ def sha256_of(path: Path) -> str:
     return digest.hexdigest()
 
 
+def builtin_sha256(victim: str) -> str:
+    """The identity of a victim that is code, not weights (``scripted``): by advtest's version.
+
+    What ``advtest attack`` keys such a victim's cache entries by.
+    """
+    from advtest import __version__
+
+    return hashlib.sha256(f"builtin:{victim}:{__version__}".encode()).hexdigest()
+
+
+def victim_identity(victim: str, recorded_sha256: str | None) -> str | None:
+    """What an attack's ``victim_sha256`` would be for a run's victim (None if unknown).
+
+    A run records its victim file's sha256; the scripted parker has no file, so it is
+    identified as the attack cache identifies it (``builtin_sha256``).
+    """
+    if recorded_sha256 is None and victim == "scripted":
+        return builtin_sha256(victim)
+    return recorded_sha256
+
+
 def read_manifest(folder: Path | None = None) -> dict[str, Any]:
     """The manifest of a policy folder: ``{file name: entry}``; empty if there is none."""
     path = (folder or policies_dir()) / MANIFEST

@@ -209,9 +209,10 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
             elif command == "call":
                 name, call_args, call_kwargs = cloudpickle.loads(payload)
                 remote.send(getattr(env, name)(*call_args, **call_kwargs))
-            elif command == "evaluate":
+            elif command == "run":
                 try:
-                    remote.send(("ok", _evaluate_in_worker(env, payload)))
+                    function, run_args = cloudpickle.loads(payload)
+                    remote.send(("ok", function(env, *run_args)))
                 except Exception:  # noqa: BLE001 - the parent re-raises it with this text
                     import traceback
 
@@ -230,28 +231,6 @@ def _worker(remote: Any, parent: Any, spec: bytes) -> None:
         return
     finally:
         remote.close()
-
-
-def _evaluate_in_worker(env: BatchedAdversarialVecEnv,
-                        payload: tuple[bytes, list[int]]) -> list[Any]:
-    """A worker's share of ``ProcessBatchedVecEnv.evaluation_records``: its episodes' records.
-
-    Torch runs on the caller's thread count for the evaluation (so that a torch policy computes
-    as it would in the caller), and the worker's own count is restored after it.
-    """
-    import cloudpickle
-    import torch
-
-    from advtest.train.adversary import evaluation_records
-
-    common, indices = payload
-    adversary, scenario, seed, threads = cloudpickle.loads(common)
-    before = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
-        return evaluation_records(env.victim, adversary, scenario, seed, indices)
-    finally:
-        torch.set_num_threads(before)
 
 
 class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
@@ -324,38 +303,33 @@ class ProcessBatchedVecEnv(_MatchIndices, VecEnv):
         """The policy for adversaries 1..n of every match, in every worker."""
         self._all("call", ("set_co_policy", (policy,), {}))
 
-    def evaluation_records(self, adversary: Any, scenario: ScenarioLike, episodes: int,
-                           seed: int) -> list[Any]:
-        """``evaluation_records`` of episodes ``0..episodes-1``, played by the workers.
+    def run_in_workers(self, function: Any, args_per_worker: Sequence[tuple[Any, ...]]
+                       ) -> list[Any]:
+        """``function(env, *args)`` in every worker, on its own ``BatchedAdversarialVecEnv``.
 
-        Each worker plays a contiguous share with its own copy of the victim (the adversary
-        pickled to it, torch on this process's thread count). The records are those of one
-        process playing them all, provided the policies act on each row of a batch with the
-        same numbers whatever the batch (what every batched path of advtest assumes; measured
-        for the shipped policies). The training matches wait meanwhile, as they do for an
-        evaluation in this process. RuntimeError with the worker's traceback if a worker's
-        evaluation raised.
+        Worker ``k`` gets ``args_per_worker[k]`` (``function`` and the arguments are pickled
+        with cloudpickle; a module-level function travels by reference). The results in worker
+        order; RuntimeError with the worker's traceback if one raised (every worker's reply is
+        read first, so the pipes stay in step). What the training loop uses to play its
+        evaluations in these processes (``advtest.train.adversary``).
         """
         import cloudpickle
-        import torch
 
-        shares = [part.tolist() for part in np.array_split(np.arange(episodes),
-                                                           len(self._remotes))]
-        common = cloudpickle.dumps((adversary, scenario, seed, torch.get_num_threads()))
-        for remote, share in zip(self._remotes, shares, strict=True):  # pickled once
-            remote.send(("evaluate", (common, share)))
-        replies = [remote.recv() for remote in self._remotes]  # every reply, errors or not
+        if len(args_per_worker) != len(self._remotes):
+            raise ValueError(f"{len(args_per_worker)} argument tuples for "
+                             f"{len(self._remotes)} workers")
+        for remote, run_args in zip(self._remotes, args_per_worker, strict=True):
+            remote.send(("run", cloudpickle.dumps((function, tuple(run_args)))))
+        replies = [remote.recv() for remote in self._remotes]
         errors = [text for status, text in replies if status == "error"]
         if errors:
-            raise RuntimeError(f"an evaluation in a worker process failed:\n{errors[0]}")
-        return [r for _, records in replies for r in records]
+            raise RuntimeError(f"a call in a worker process failed:\n{errors[0]}")
+        return [result for _, result in replies]
 
-    def evaluate(self, adversary: Any, scenario: ScenarioLike, episodes: int,
-                 seed: int) -> dict[str, float]:
-        """``advtest.train.adversary.evaluate_pair``'s figures of ``evaluation_records``."""
-        from advtest.train.adversary import evaluation_summary
-
-        return evaluation_summary(self.evaluation_records(adversary, scenario, episodes, seed))
+    @property
+    def processes(self) -> int:
+        """The number of worker processes."""
+        return len(self._remotes)
 
     def close(self) -> None:
         """Stop the workers."""

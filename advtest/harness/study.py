@@ -17,8 +17,12 @@ from pathlib import Path
 from typing import Any
 
 from advtest import __version__
-from advtest.agents.policies import SHIPPED_NAMES, read_manifest, shipped_policy_path
-from advtest.attack import victim_identity
+from advtest.agents.policies import (
+    SHIPPED_NAMES,
+    read_manifest,
+    shipped_policy_path,
+    victim_identity,
+)
 from advtest.harness.runner import RunOutcome, default_workers
 from advtest.metrics import summarize
 from advtest.provenance import git_commit

@@ -50,8 +50,8 @@ def evaluate_pair(victim: Any, adversary: Any, scenario: Any, episodes: int,
     """Victim success and adversary behaviour over fixed seeds.
 
     By the metric registry's definitions (``victim_collision_rate``: any victim collision;
-    CR_V: ``adversary_victim_contact_rate``). ``ProcessBatchedVecEnv.evaluate`` plays the same
-    episodes in its worker processes, with the same figures.
+    CR_V: ``adversary_victim_contact_rate``). ``split_evaluation_records`` plays the same
+    episodes in a ``ProcessBatchedVecEnv``'s worker processes, with the same figures.
     """
     return evaluation_summary(evaluation_records(victim, adversary, scenario, seed,
                                                  range(episodes)))
@@ -92,19 +92,61 @@ def evaluation_summary(records: list[Any]) -> dict[str, float]:
     }
 
 
+def _evaluate_share(env: Any, adversary_bytes: bytes, scenario: Any, seed: int,
+                    indices: list[int], threads: int) -> list[Any]:
+    """A worker's share of ``split_evaluation_records``: the records of its episodes.
+
+    Runs in a ``ProcessBatchedVecEnv`` worker, with that worker's victim. Torch runs on the
+    caller's thread count for it (so that a torch policy computes as in the caller), and the
+    worker's own count is restored after.
+    """
+    import cloudpickle
+    import torch
+
+    adversary = cloudpickle.loads(adversary_bytes)
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        return evaluation_records(env.victim, adversary, scenario, seed, indices)
+    finally:
+        torch.set_num_threads(before)
+
+
+def split_evaluation_records(vec: Any, adversary: Any, scenario: Any, episodes: int,
+                             seed: int) -> list[Any]:
+    """``evaluation_records`` of episodes ``0..episodes-1``, played by ``vec``'s workers.
+
+    ``vec`` is a ``ProcessBatchedVecEnv``; each worker plays a contiguous share with its own
+    copy of the victim (the adversary pickled once, torch on this process's thread count). The
+    records are those of one process playing them all, provided the policies act on each row
+    of a batch with the same numbers whatever the batch (what every batched path of advtest
+    assumes; measured for the shipped policies). The training matches wait meanwhile, as they
+    do for an evaluation in this process.
+    """
+    import cloudpickle
+    import torch
+
+    shares = [part.tolist() for part in np.array_split(np.arange(episodes), vec.processes)]
+    adversary_bytes = cloudpickle.dumps(adversary)
+    threads = torch.get_num_threads()
+    parts = vec.run_in_workers(_evaluate_share, [
+        (adversary_bytes, scenario, seed, share, threads) for share in shares])
+    return [record for part in parts for record in part]
+
+
 def _evaluator(vec: Any, victim: Any, scenario: Any) -> Any:
     """``(model, episodes, seed) -> evaluate_pair figures`` for a training run on ``vec``.
 
     With the matches split over worker processes (``env_processes`` > 1) the workers play the
-    evaluation episodes (``ProcessBatchedVecEnv.evaluate``: the same figures); otherwise this
+    evaluation episodes (``split_evaluation_records``: the same figures); otherwise this
     process does.
     """
     from advtest.envs.batched import ProcessBatchedVecEnv
 
     inner = getattr(vec, "venv", vec)  # under VecMonitor
     if isinstance(inner, ProcessBatchedVecEnv):
-        return lambda model, episodes, seed: inner.evaluate(model.policy, scenario, episodes,
-                                                            seed)
+        return lambda model, episodes, seed: evaluation_summary(split_evaluation_records(
+            inner, model.policy, scenario, episodes, seed))
     return lambda model, episodes, seed: evaluate_pair(victim, model, scenario, episodes, seed)
 
 
