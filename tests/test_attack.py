@@ -77,6 +77,7 @@ def test_attack_command_prints_the_path(tmp_path, tiny_config, capsys):
     assert code == 0
     out = capsys.readouterr().out
     assert "adversary.zip" in out and "trained" in out
+    assert "kept the checkpoint at 64 steps: last checkpoint" in out  # TINY: 64 PPO steps
 
 
 def test_an_expect_section_with_a_trained_adversary_trains_once_then_reuses(

@@ -30,6 +30,10 @@ def attack_command(scenario: str, victim: str, reward: str, *, config: Path | No
     success = evaluation.get("victim_success")
     figure = f", victim success {success:.1%} in its evaluation" if success is not None else ""
     print(f"{result.path} ({'cached' if result.cached else 'trained'}{figure})")
+    kept = result.meta.get("kept_checkpoint") or {}
+    if kept.get("rule") and kept.get("env_steps") is not None:
+        # Which checkpoint the config's rule kept: a periodic evaluation's, or the last.
+        print(f"kept the checkpoint at {int(kept['env_steps']):,} steps: {kept['rule']}")
     return 0
 
 
