@@ -50,8 +50,9 @@ def _fill(image: np.ndarray, box: Box, colour: tuple[int, int, int], origin: tup
     """Paint the pixels whose centres lie in ``box`` (image row 0 is the lot's north edge)."""
     xmin, ymax = origin
     height, width = image.shape[:2]
-    xs = [x for x, _ in box.corners()]
-    ys = [y for _, y in box.corners()]
+    corners = box.corners()
+    xs = [x for x, _ in corners]
+    ys = [y for _, y in corners]
     c0 = max(0, int(math.floor((min(xs) - xmin) * scale)))
     c1 = min(width, int(math.ceil((max(xs) - xmin) * scale)) + 1)
     r0 = max(0, int(math.floor((ymax - max(ys)) * scale)))

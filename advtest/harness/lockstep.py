@@ -89,13 +89,13 @@ def play_lockstep(
                                              active[0][1].layout.episode.dt_s)
             else:
                 rows = _actions(adversary, a_obs)
-            for (i, j), row in zip(rows_of, rows, strict=True):
-                adv_actions_of.setdefault(i, []).append((j, row))
+            for (i, _), row in zip(rows_of, rows, strict=True):
+                adv_actions_of.setdefault(i, []).append(row)
         still: list[tuple[Any, Match]] = []
         healthy: list[int] = []
         for i, (_, match) in enumerate(active):
             fault = _fault(v_act[i], "victim")
-            for j, (_, row) in enumerate(adv_actions_of.get(i, [])):
+            for j, row in enumerate(adv_actions_of.get(i, [])):
                 fault = fault or _fault(row, "adversary" if j == 0 else f"adversary {j}")
             if fault:
                 match.fault(fault)
@@ -104,7 +104,7 @@ def play_lockstep(
         # Physical controls of the healthy matches' rows at once (each of shape (4,), after
         # _fault clipped it in place); a faulted match's rows, of any shape, are left out.
         v_ctrl = to_controls_batch(v_act[healthy]) if healthy else []
-        a_rows = [row for i in healthy for _, row in adv_actions_of.get(i, [])]
+        a_rows = [row for i in healthy for row in adv_actions_of.get(i, [])]
         a_ctrl = iter(to_controls_batch(np.stack(a_rows)) if a_rows else [])
         stepped: list[Match] = []
         for controls, i in zip(v_ctrl, healthy, strict=True):
